@@ -1,0 +1,92 @@
+"""One run of a study, as a worker does it: from plain data to files in ``runs/KEY/``.
+
+``summary.json`` (or ``error.json`` for a run that failed) is written atomically once the
+run is over, so its presence means the run is done; ``analysis.json`` follows when asked.
+A run that raises becomes ``error.json`` with its one-line message, never a crash.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+from ..io import write_json
+
+SUMMARY, ERROR, ANALYSIS = "summary.json", "error.json", "analysis.json"
+
+
+def run_dir(root: str | Path, key: str) -> Path:
+    """The folder of run ``key`` in the study folder ``root``."""
+    return Path(root) / "runs" / key
+
+
+def is_done(folder: Path, analyze: bool) -> bool:
+    """True when nothing is left to do for this run."""
+    if (folder / ERROR).is_file():
+        return True
+    return (folder / SUMMARY).is_file() and (not analyze or (folder / ANALYSIS).is_file())
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line: its type and its first line of text."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ")
+
+
+def _simulate(task: dict[str, Any], folder: Path) -> dict[str, Any]:
+    from ..scene import Scene
+    from ..simulation import Simulation
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sim = Simulation(Scene(task["scene"]), output_dir=folder)
+        sim.start()
+        remaining = {}
+        for step in task["remaining_at"]:
+            sim.run(step - sim.step)
+            remaining[f"particles_remaining_at_{step}"] = sim.state.n_alive
+        sim.run(task["steps"] - sim.step)
+        summary = sim.finish()
+    notes = "; ".join(dict.fromkeys(str(w.message) for w in caught))
+    return {**summary, **remaining, **({"warnings": notes} if notes else {})}
+
+
+def _analyze(folder: Path) -> None:
+    from ..analysis.report import analyze, write
+    from ..record.mcap_io import read_record
+
+    write(analyze(read_record(folder / "run.mcap")), folder)
+
+
+def execute(task: dict[str, Any], root: str) -> dict[str, Any]:
+    """Do what is missing of run ``task`` under ``root`` and return its files' contents."""
+    folder = run_dir(root, task["key"])
+    folder.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    if not (folder / SUMMARY).is_file() and not (folder / ERROR).is_file():
+        try:
+            summary = _simulate(task, folder)
+        except Exception as exc:  # noqa: BLE001 - every failure of a run becomes a row
+            error = {"error": one_line(exc), "task_time_s": time.perf_counter() - t0}
+            write_json(folder / ERROR, error)
+        else:
+            summary["task_time_s"] = time.perf_counter() - t0
+            write_json(folder / SUMMARY, summary)
+    if task["analyze"] and (folder / SUMMARY).is_file() and not (folder / ANALYSIS).is_file():
+        try:
+            _analyze(folder)
+        except Exception as exc:  # noqa: BLE001 - a failed analysis is a failed row
+            write_json(folder / ERROR, {"error": f"analysis: {one_line(exc)}"})
+    return read_run(folder)
+
+
+def read_run(folder: Path) -> dict[str, Any]:
+    """The contents of a run's result files: ``summary``, ``analysis``, ``error``."""
+    out: dict[str, Any] = {}
+    for name, path in (("summary", SUMMARY), ("analysis", ANALYSIS), ("error", ERROR)):
+        if (folder / path).is_file():
+            out[name] = json.loads((folder / path).read_text())
+    return out
