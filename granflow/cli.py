@@ -125,6 +125,7 @@ def _parser() -> argparse.ArgumentParser:
         help="largest Hertz-force error of the per-type stiffness (0: exact)",
     )
     export.add_argument("--delete-every", type=int, help="steps between outlet deletions")
+    _add_sweep_parser(sub)
     return parser
 
 
@@ -318,6 +319,61 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- granflow sweep ------------------------------------------------------------------------
+def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
+    sweep = sub.add_parser("sweep", help="a study: parameter grid x seeds, run on Dask")
+    sweep.add_argument("spec", nargs="?", help="a study TOML file or a built-in study name")
+    sweep.add_argument("--list", action="store_true", help="list the built-in studies")
+    sweep.add_argument("--plot", type=Path, metavar="DIR", help="draw the plots of a study")
+    sweep.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
+    sweep.add_argument("--out", type=Path, help="study folder (default runs/sweeps/NAME)")
+    sweep.add_argument("--retries", type=int, default=2, help="retries of a lost run")
+    sweep.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    """``granflow sweep``: list, plot, or run a study and write its tables and plots."""
+    try:
+        from . import study
+        from .study import plots
+    except ImportError as exc:
+        extra = "needs the sweep extra: pip install 'granflow[sweep]'"
+        raise SceneError("sweep", exc.name, extra) from None
+    if args.list:
+        for name in study.builtin_study_names():
+            print(f"{name:12s} {study.load_spec(name).description}")
+        return 0
+    if args.plot is not None:
+        for path in plots.write_plots(args.plot):
+            print(f"wrote {path}")
+        return 0
+    if args.spec is None:
+        raise SceneError("spec", None, "give a study TOML file or name (--list shows them)")
+    if args.workers is not None and args.workers < 1:
+        raise SceneError("--workers", args.workers, "must be >= 1")
+    if args.retries < 0:
+        raise SceneError("--retries", args.retries, "must be >= 0")
+    spec = study.load_spec(args.spec)
+    out = args.out if args.out is not None else Path("runs") / "sweeps" / spec.name
+    table = study.sweep(
+        spec,
+        out=out,
+        workers=args.workers,
+        retries=args.retries,
+        quiet=args.quiet,
+        scheduler=args.scheduler,
+    )
+    failed = table.column("status").to_pylist().count("failed")
+    print(
+        f"{spec.name}: {table.num_rows} runs, {failed} failed -> {out / 'results.parquet'}, "
+        f"{out / 'aggregate.parquet'}"
+    )
+    for path in plots.write_plots(out, missing_ok=True):
+        print(f"wrote {path}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     args = _parser().parse_args(argv)
@@ -338,6 +394,8 @@ def main(argv: list[str] | None = None) -> int:
             return _rerun(args)
         if args.command == "view":
             return _view(args)
+        if args.command == "sweep":
+            return _sweep(args)
         return _plot(args)
     except GranflowError as exc:
         print(f"granflow: error: {exc}", file=sys.stderr)

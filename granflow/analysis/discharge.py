@@ -150,3 +150,55 @@ def fit_beverloo(
     popt, pcov = curve_fit(model, D, W, p0=p0, sigma=sigma, absolute_sigma=sigma is not None)
     err = np.sqrt(np.diag(pcov))
     return BeverlooFit(float(popt[0]), float(popt[1]), float(err[0]), float(err[1]), pcov)
+
+
+@dataclass(frozen=True)
+class BeverlooFreeFit:
+    """Beverloo constants with the exponent free: W = C rho sqrt(g) (D - k d)^beta."""
+
+    C: float
+    k: float
+    beta: float
+    C_err: float
+    k_err: float
+    beta_err: float
+    covariance: np.ndarray
+
+    def __str__(self) -> str:
+        return (
+            f"C = {self.C:.4g} +/- {self.C_err:.2g}, k = {self.k:.4g} +/- {self.k_err:.2g}, "
+            f"beta = {self.beta:.4g} +/- {self.beta_err:.2g}"
+        )
+
+
+def fit_beverloo_free(
+    outlet: np.ndarray,
+    rate: np.ndarray,
+    rate_err: np.ndarray | None = None,
+    rho: float = 1.0,
+    g: float = 10.0,
+    d: float = 1.0,
+) -> BeverlooFreeFit:
+    """Fit C, k and the exponent beta (3/2 in Beverloo's law) to (D, W) pairs, starting from
+    the fit with beta = 3/2; needs at least four pairs."""
+    D = np.asarray(outlet, float).ravel()
+    W = np.asarray(rate, float).ravel()
+    if D.size < 4:
+        raise ValueError("need at least four (D, W) pairs to fit the exponent too")
+    start = fit_beverloo(D, W, rate_err, rho, g, d)
+    sigma = None if rate_err is None else np.asarray(rate_err, float).ravel()
+
+    def model(x: np.ndarray, C: float, k: float, beta: float) -> np.ndarray:
+        return C * rho * np.sqrt(g) * np.clip(x - k * d, 1e-12, None) ** beta
+
+    popt, pcov = curve_fit(
+        model,
+        D,
+        W,
+        p0=(start.C, start.k, 1.5),
+        sigma=sigma,
+        absolute_sigma=sigma is not None,
+        bounds=([0.0, -np.inf, 0.1], [np.inf, D.min() / d - 1e-6, 10.0]),
+    )
+    err = np.sqrt(np.diag(pcov))
+    return BeverlooFreeFit(*(float(v) for v in popt), *(float(e) for e in err), pcov)

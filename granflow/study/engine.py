@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from ..errors import SceneError
 from ..io import write_json
 from .plan import plan
 from .progress import SweepProgress
@@ -42,6 +43,33 @@ def local_client(workers: int | None = None, retries: int = 2) -> Iterator[Any]:
         )
     with cluster, Client(cluster) as client:
         yield client
+
+
+@contextlib.contextmanager
+def _client(
+    client: Any, scheduler: str | None, workers: int | None, retries: int
+) -> Iterator[tuple[Any, bool]]:
+    """The client to use and whether its cluster is one started here."""
+    if client is not None:
+        yield client, False
+    elif scheduler is not None:
+        from distributed import Client
+
+        try:
+            remote = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SceneError("--scheduler", scheduler, f"cannot connect: {exc}") from None
+        with remote:
+            yield remote, False
+    else:
+        with local_client(workers, retries) as own:
+            yield own, True
+
+
+@contextlib.contextmanager
+def _no_client() -> Iterator[tuple[Any, bool]]:
+    """No cluster: every run is done already."""
+    yield None, False
 
 
 def _submit(client: Any, tasks: list[dict[str, Any]], root: Path, retries: int) -> Any:
@@ -91,25 +119,25 @@ def sweep(
     workers: int | None = None,
     retries: int = 2,
     quiet: bool = False,
+    scheduler: str | None = None,
 ) -> Any:
     """Run a study (a built-in name, a TOML path, a dict or a Spec) and return its results
     table (a ``pyarrow.Table``, one row per run), written with the aggregate under ``out``
-    (default ``runs/sweeps/NAME``). Runs already done there are not run again."""
+    (default ``runs/sweeps/NAME``). Runs already done there are not run again. Without
+    ``client`` the runs go to the Dask scheduler at ``scheduler``, or to a LocalCluster of
+    ``workers`` processes started and stopped here."""
     spec = load_spec(spec)
     tasks = plan(spec)  # raises SceneError before anything is written
     root = Path(out) if out is not None else Path("runs") / "sweeps" / spec.name
-    root.mkdir(parents=True, exist_ok=True)
-    write_json(root / "sweep.json", _description(spec, tasks))
     todo = [t for t in tasks if not is_done(run_dir(root, t["key"]), t["analyze"])]
     files: dict[str, dict[str, Any]] = {}
-    if todo:
-        if client is None:
-            with local_client(workers, retries) as own:
-                _announce(own, quiet, local=True)
-                files = _gather(own, todo, root, retries, quiet)
-        else:
-            _announce(client, quiet, local=False)
-            files = _gather(client, todo, root, retries, quiet)
+    connect = _client(client, scheduler, workers, retries) if todo else _no_client()
+    with connect as (active, local):  # connected before anything is written
+        root.mkdir(parents=True, exist_ok=True)
+        write_json(root / "sweep.json", _description(spec, tasks))
+        if todo:
+            _announce(active, quiet, local)
+            files = _gather(active, todo, root, retries, quiet)
     rows = [row(t, files.get(t["key"]) or read_run(run_dir(root, t["key"]))) for t in tasks]
     table = to_table(rows)
     write_table(table, root, "results")

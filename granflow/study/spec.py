@@ -76,7 +76,8 @@ def load_spec(source: str | Path | dict[str, Any] | Spec) -> Spec:
         return parse_spec(source, "sweep", None)
     path = Path(source)
     if str(source) in builtin_study_names():
-        return parse_spec(parse_toml(builtin_study_text(str(source)), str(source)), str(source))
+        text = builtin_study_text(str(source))
+        return parse_spec(parse_toml(text, str(source)), str(source), None)
     if not path.is_file():
         known = ", ".join(builtin_study_names())
         raise SceneError("spec", str(source), f"no such file or built-in study ({known})")

@@ -1,0 +1,210 @@
+"""A study's plots: each metric against each grid key (seeds as points, means with
+standard-error bars) and, for an outlet grid, the 2D Beverloo fit with the exponent fixed at
+3/2 and free (``beverloo.json``, ``beverloo.png``). Needs matplotlib (the ``plot`` extra)."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..analysis.discharge import beverloo, fit_beverloo, fit_beverloo_free
+from ..errors import SceneError
+from ..io import atomic_write, write_json
+from .table import read_table
+
+OUTLET, RATE = "hopper.outlet", "discharge_rate"
+RHO = 0.82 / (math.pi / 4)  # particles per d0^2 of a dense random packing, as in analyze
+SKIP = {"seed", "steps", "simulated_time", "task_time_s"}
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _metrics(rows: list[dict[str, Any]], columns: list[str]) -> list[str]:
+    """Numeric columns that vary over the ok runs."""
+    names = [n for n in rows[0] if n not in SKIP and n not in columns] if rows else []
+    out = []
+    for name in names:
+        values = [r.get(name) for r in rows]
+        numbers = [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)]
+        finite = [v for v in numbers if math.isfinite(v)]
+        if finite and len(numbers) == len([v for v in values if v is not None]):
+            if max(finite) > min(finite):
+                out.append(name)
+    return out
+
+
+def _groups(rows: list[dict[str, Any]], others: list[str]) -> dict[str, list[dict[str, Any]]]:
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        label = ", ".join(f"{c} = {r.get(c)}" for c in others)
+        groups.setdefault(label, []).append(r)
+    return groups
+
+
+def _positions(values: list[Any]) -> tuple[dict[Any, float], list[str] | None]:
+    """x of each grid value: itself when numeric, else its index with tick labels."""
+    distinct = list(dict.fromkeys(values))
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in distinct):
+        return {v: float(v) for v in distinct}, None
+    return {v: float(k) for k, v in enumerate(distinct)}, [str(v) for v in distinct]
+
+
+def _mean_sem(values: list[float]) -> tuple[float, float]:
+    a = np.asarray([v for v in values if v is not None and math.isfinite(v)], float)
+    if not len(a):
+        return math.nan, math.nan
+    return float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else 0.0
+
+
+def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: Path) -> Path:
+    plt = _pyplot()
+    metrics = _metrics(rows, columns)
+    ncols = min(3, max(1, len(metrics)))
+    nrows = max(1, math.ceil(len(metrics) / ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.2 * nrows), squeeze=False)
+    xs, ticks = _positions([r[column] for r in rows])
+    others = [c for c in columns if c != column]
+    for ax, metric in zip(axes.flat, metrics, strict=False):
+        for k, (label, members) in enumerate(_groups(rows, others).items()):
+            colour = f"C{k % 10}"
+            x = [xs[r[column]] for r in members]
+            y = [r.get(metric) for r in members]
+            ax.plot(x, [math.nan if v is None else v for v in y], ".", color=colour, alpha=0.4)
+            points = sorted(set(x))
+            stats = [_mean_sem([v for xv, v in zip(x, y, strict=True) if xv == p]) for p in points]
+            ax.errorbar(
+                points,
+                [s[0] for s in stats],
+                yerr=[s[1] for s in stats],
+                fmt="o-",
+                color=colour,
+                capsize=3,
+                label=label or None,
+            )
+        ax.set_xlabel(column)
+        ax.set_ylabel(metric)
+        if ticks is not None:
+            ax.set_xticks(range(len(ticks)), ticks, rotation=30, fontsize=7)
+    for ax in list(axes.flat)[len(metrics) :]:
+        ax.set_visible(False)
+    if others and metrics:
+        axes.flat[0].legend(fontsize=6)
+    fig.suptitle(f"seeds as points, mean ± standard error over seeds ({len(rows)} runs)")
+    fig.tight_layout()
+    atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=110))
+    plt.close(fig)
+    return path
+
+
+def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> list[dict]:
+    """Per group of the other grid keys: the seed means of the rate per outlet and both
+    Beverloo fits (weighted by the seed standard errors), or the reason there is none."""
+    fits = []
+    for label, members in _groups(rows, others).items():
+        outlets = sorted({r[OUTLET] for r in members})
+        stats = [_mean_sem([r.get(RATE) for r in members if r[OUTLET] == D]) for D in outlets]
+        keep = [k for k, s in enumerate(stats) if math.isfinite(s[0])]
+        D = np.array([outlets[k] for k in keep], float)
+        W = np.array([stats[k][0] for k in keep])
+        err = np.array([stats[k][1] for k in keep])
+        sigma = err if len(err) and (err > 0).all() else None
+        entry: dict[str, Any] = {
+            "group": label,
+            "rho_per_d0_squared": RHO,
+            "g": g,
+            "outlet": D.tolist(),
+            "rate_mean": W.tolist(),
+            "rate_sem": err.tolist(),
+        }
+        for name, fit in (("fixed", fit_beverloo), ("free", fit_beverloo_free)):
+            try:
+                result = fit(D, W, sigma, rho=RHO, g=g)
+            except (ValueError, RuntimeError) as exc:
+                entry[name] = {"error": str(exc)}
+                continue
+            entry[name] = {
+                k: v for k, v in vars(result).items() if k != "covariance" and not k.startswith("_")
+            }
+        fits.append(entry)
+    return fits
+
+
+def _beverloo_figure(fits: list[dict], path: Path) -> Path:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for k, entry in enumerate(fits):
+        colour = f"C{k % 10}"
+        D, W = np.array(entry["outlet"]), np.array(entry["rate_mean"])
+        ax.errorbar(D, W, yerr=entry["rate_sem"], fmt="o", color=colour, capsize=3)
+        grid = np.linspace(D.min(initial=1.0), D.max(initial=2.0), 200)
+        fixed, free = entry.get("fixed", {}), entry.get("free", {})
+        if "C" in fixed:
+            ax.plot(
+                grid,
+                beverloo(grid, fixed["C"], fixed["k"], RHO, entry["g"]),
+                "-",
+                color=colour,
+                label=f"C = {fixed['C']:.3f} ± {fixed['C_err']:.3f}, "
+                f"k = {fixed['k']:.2f} ± {fixed['k_err']:.2f}",
+            )
+        if "beta" in free:
+            shifted = np.clip(grid - free["k"], 0.0, None) ** free["beta"]
+            ax.plot(
+                grid,
+                free["C"] * RHO * math.sqrt(entry["g"]) * shifted,
+                "--",
+                color=colour,
+                label=f"free exponent {free['beta']:.2f} ± {free['beta_err']:.2f}",
+            )
+    ax.set_xlabel("outlet D (d0)")
+    ax.set_ylabel("discharge rate W (particles/s)")
+    ax.set_title("2D Beverloo: W = C ρ √g (D − k d)^{3/2}", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=110))
+    plt.close(fig)
+    return path
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.+-]", "_", name)
+
+
+def write_plots(folder: Path, missing_ok: bool = False) -> list[Path]:
+    """Draw a study folder's plots from ``results.parquet`` and ``sweep.json``; without
+    matplotlib, nothing when ``missing_ok``, else a SceneError."""
+    folder = Path(folder)
+    if not (folder / "results.parquet").is_file() or not (folder / "sweep.json").is_file():
+        raise SceneError("--plot", str(folder), "no results.parquet and sweep.json there")
+    try:
+        _pyplot()
+    except ImportError:
+        if missing_ok:
+            return []
+        raise SceneError("--plot", str(folder), "needs matplotlib (the plot extra)") from None
+    meta = json.loads((folder / "sweep.json").read_text())
+    columns = list(meta["columns"])
+    rows = [r for r in read_table(folder / "results.parquet").to_pylist() if r["status"] == "ok"]
+    if not rows:
+        return []
+    written = [
+        _figure(rows, column, columns, folder / f"plot_{_safe(column)}.png")
+        for column in (columns or ["seed"])
+    ]
+    if OUTLET in columns and RATE in rows[0]:
+        fits = beverloo_fits(rows, [c for c in columns if c != OUTLET], float(meta["gravity"]))
+        write_json(folder / "beverloo.json", fits)
+        written += [folder / "beverloo.json", _beverloo_figure(fits, folder / "beverloo.png")]
+    return written
