@@ -6,6 +6,8 @@ observers are plugins (see ``granflow.interfaces`` and ``granflow.hookspec``).
 
 __version__ = "0.1.0"
 
+from typing import Any  # noqa: E402
+
 from .contacts import ContactBatch  # noqa: E402
 from .errors import GranflowError, InstabilityError, PluginError, SceneError  # noqa: E402
 from .events import Event  # noqa: E402
@@ -28,6 +30,14 @@ from .triggers import After, And, At, Or, Periodic  # noqa: E402
 def load_scene(name_or_path: str, overrides: list[str] | None = None) -> Scene:
     """A built-in scene by name, or a TOML file, with ``KEY=VALUE`` overrides."""
     return Scene.load(name_or_path, overrides)
+
+
+def sweep(spec: Any, client: Any = None, **options: Any) -> Any:
+    """Run a study (``granflow.study.sweep``) and return its results as a ``pyarrow.Table``;
+    Dask and pyarrow (the ``sweep`` extra) are imported only here, not by ``import granflow``."""
+    from .study import sweep as run_study
+
+    return run_study(spec, client=client, **options)
 
 
 __all__ = [
@@ -57,4 +67,5 @@ __all__ = [
     "hookimpl",
     "load_scene",
     "register_plugin",
+    "sweep",
 ]
