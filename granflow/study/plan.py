@@ -72,8 +72,10 @@ def _resolved(base: dict[str, Any], overrides: list[tuple[str, str, Any]], seed:
 def _named(field: str, overrides: list[tuple[str, str, Any]]) -> str:
     """A scene field as the spec names it, when a grid key or variant set it."""
     for spec_field, key, _ in overrides:
-        if field == key or field.startswith(key + "."):
-            return spec_field if field == key else f"{spec_field}{field[len(key) :]}"
+        if field == key or key.startswith(field + "."):
+            return spec_field
+        if field.startswith(key + "."):
+            return f"{spec_field}{field[len(key) :]}"
     return field
 
 
@@ -112,7 +114,10 @@ def plan(spec: Spec, plugins: PluginManager | None = None) -> list[dict[str, Any
             tables = {k: v for k, v in tables.items() if k[10:] not in scene.table("observers")}
             if tables:
                 recorded = scene.with_overrides(**tables)
-            check_plugins(recorded, plugins, seen)
+            try:
+                check_plugins(recorded, plugins, seen)
+            except SceneError as exc:
+                raise SceneError(_named(exc.field, overrides), exc.value, exc.reason) from None
             steps = spec.steps or scene.steps
             if spec.seconds is not None:
                 steps = max(1, round(spec.seconds / scene.dt))
