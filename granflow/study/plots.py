@@ -68,6 +68,24 @@ def _mean_sem(values: list[float]) -> tuple[float, float]:
     return float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else 0.0
 
 
+def _ensemble(ax: Any, seeds: list[int], values: list[Any]) -> None:
+    """Each seed's value, and the mean with its standard error as a band."""
+    mean, sem = _mean_sem(values)
+    ax.plot(seeds, [math.nan if v is None else v for v in values], "o", color="C0")
+    ax.axhline(mean, color="C1")
+    ax.axhspan(mean - sem, mean + sem, color="C1", alpha=0.25)
+    ax.set_title(f"{mean:.4g} ± {sem:.2g} (n = {len(values)})", fontsize=8)
+
+
+def _grid_points(ax: Any, x: list[float], y: list[Any], colour: str, label: str) -> None:
+    """Each run as a faint point, each grid point's mean with its standard-error bar."""
+    ax.plot(x, [math.nan if v is None else v for v in y], ".", color=colour, alpha=0.4)
+    points = sorted(set(x))
+    stats = [_mean_sem([v for xv, v in zip(x, y, strict=True) if xv == p]) for p in points]
+    means, errors = [m for m, _ in stats], [e for _, e in stats]
+    ax.errorbar(points, means, yerr=errors, fmt="o-", color=colour, capsize=3, label=label or None)
+
+
 def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: Path) -> Path:
     plt = _pyplot()
     metrics = _metrics(rows, columns)
@@ -77,22 +95,12 @@ def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: P
     xs, ticks = _positions([r[column] for r in rows])
     others = [c for c in columns if c != column]
     for ax, metric in zip(axes.flat, metrics, strict=False):
-        for k, (label, members) in enumerate(_groups(rows, others).items()):
-            colour = f"C{k % 10}"
-            x = [xs[r[column]] for r in members]
-            y = [r.get(metric) for r in members]
-            ax.plot(x, [math.nan if v is None else v for v in y], ".", color=colour, alpha=0.4)
-            points = sorted(set(x))
-            stats = [_mean_sem([v for xv, v in zip(x, y, strict=True) if xv == p]) for p in points]
-            ax.errorbar(
-                points,
-                [s[0] for s in stats],
-                yerr=[s[1] for s in stats],
-                fmt="o-",
-                color=colour,
-                capsize=3,
-                label=label or None,
-            )
+        if column == "seed":  # an ensemble without a grid: the seeds and their mean
+            _ensemble(ax, [r["seed"] for r in rows], [r.get(metric) for r in rows])
+        else:
+            for k, (label, members) in enumerate(_groups(rows, others).items()):
+                x = [xs[r[column]] for r in members]
+                _grid_points(ax, x, [r.get(metric) for r in members], f"C{k % 10}", label)
         ax.set_xlabel(column)
         ax.set_ylabel(metric)
         if ticks is not None:
@@ -102,7 +110,7 @@ def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: P
     if others and metrics:
         axes.flat[0].legend(fontsize=6)
     fig.suptitle(f"seeds as points, mean ± standard error over seeds ({len(rows)} runs)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=110))
     plt.close(fig)
     return path
@@ -171,7 +179,8 @@ def _beverloo_figure(fits: list[dict], path: Path) -> Path:
     ax.set_xlabel("outlet D (d0)")
     ax.set_ylabel("discharge rate W (particles/s)")
     ax.set_title("2D Beverloo: W = C ρ √g (D − k d)^{3/2}", fontsize=9)
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[1]:
+        ax.legend(fontsize=7)
     fig.tight_layout()
     atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=110))
     plt.close(fig)
