@@ -253,3 +253,17 @@ def test_a_killed_sweep_is_completed_by_calling_it_again(client: Any, tmp_path: 
     assert all(r["status"] == "ok" for r in rows)
     after = mtimes(out)
     assert len(after) == 8 and all(after[p] == t for p, t in before.items())
+
+
+def test_sweep_command_needs_a_spec_and_plot_needs_a_study(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["sweep"]) == 2
+    assert main(["sweep", "--plot", str(tmp_path / "none")]) == 2
+    assert main(["sweep", "small_hopper_study_that_does_not_exist"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert [line.split(" = ")[0] for line in err] == [
+        "granflow: error: spec",
+        "granflow: error: --plot",
+        "granflow: error: spec",
+    ]
