@@ -267,3 +267,13 @@ def test_sweep_command_needs_a_spec_and_plot_needs_a_study(
         "granflow: error: --plot",
         "granflow: error: spec",
     ]
+
+
+def test_an_existing_cluster_by_its_address(client: Any, tmp_path: Path) -> None:
+    path = tmp_path / "study.toml"
+    path.write_text('[sweep]\nscene = "two_discs"\nseeds = [1, 2]\n')
+    address = client.scheduler.address
+    out = tmp_path / "study"
+    assert main(["sweep", str(path), "--scheduler", address, "--out", str(out), "--quiet"]) == 0
+    rows = read_table(out / "results.parquet").to_pylist()
+    assert [(r["seed"], r["status"]) for r in rows] == [(1, "ok"), (2, "ok")]
