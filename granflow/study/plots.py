@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.discharge import beverloo, fit_beverloo, fit_beverloo_free
+from ..analysis.discharge import fit_beverloo, fit_beverloo_free
 from ..errors import SceneError
 from ..io import atomic_write, write_json
 from .table import read_table
@@ -142,11 +142,19 @@ def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> li
             except (ValueError, RuntimeError) as exc:
                 entry[name] = {"error": str(exc)}
                 continue
-            entry[name] = {
-                k: v for k, v in vars(result).items() if k != "covariance" and not k.startswith("_")
-            }
+            entry[name] = {k: v for k, v in vars(result).items() if k != "covariance"}
+            if sigma is not None:  # how well the law fits the means, given their errors
+                model = _law(D, entry[name], g)
+                dof = max(len(D) - len(result.covariance), 1)
+                entry[name]["chi2_per_dof"] = float((((W - model) / sigma) ** 2).sum() / dof)
         fits.append(entry)
     return fits
+
+
+def _law(D: np.ndarray, fit: dict[str, float], g: float) -> np.ndarray:
+    """The fitted law at outlets D: exponent 3/2, or the fitted one."""
+    shifted = np.clip(np.asarray(D, float) - fit["k"], 0.0, None) ** fit.get("beta", 1.5)
+    return fit["C"] * RHO * math.sqrt(g) * shifted
 
 
 def _beverloo_figure(fits: list[dict], path: Path) -> Path:
@@ -156,26 +164,17 @@ def _beverloo_figure(fits: list[dict], path: Path) -> Path:
         colour = f"C{k % 10}"
         D, W = np.array(entry["outlet"]), np.array(entry["rate_mean"])
         ax.errorbar(D, W, yerr=entry["rate_sem"], fmt="o", color=colour, capsize=3)
-        grid = np.linspace(D.min(initial=1.0), D.max(initial=2.0), 200)
+        grid = np.linspace(0.8 * D.min(), D.max(), 200) if len(D) else D
         fixed, free = entry.get("fixed", {}), entry.get("free", {})
         if "C" in fixed:
-            ax.plot(
-                grid,
-                beverloo(grid, fixed["C"], fixed["k"], RHO, entry["g"]),
-                "-",
-                color=colour,
-                label=f"C = {fixed['C']:.3f} ± {fixed['C_err']:.3f}, "
-                f"k = {fixed['k']:.2f} ± {fixed['k_err']:.2f}",
+            label = (
+                f"C = {fixed['C']:.3f} ± {fixed['C_err']:.3f}, k = {fixed['k']:.2f} ± "
+                f"{fixed['k_err']:.2f}"
             )
+            ax.plot(grid, _law(grid, fixed, entry["g"]), "-", color=colour, label=label)
         if "beta" in free:
-            shifted = np.clip(grid - free["k"], 0.0, None) ** free["beta"]
-            ax.plot(
-                grid,
-                free["C"] * RHO * math.sqrt(entry["g"]) * shifted,
-                "--",
-                color=colour,
-                label=f"free exponent {free['beta']:.2f} ± {free['beta_err']:.2f}",
-            )
+            label = f"exponent free: {free['beta']:.2f} ± {free['beta_err']:.2f}"
+            ax.plot(grid, _law(grid, free, entry["g"]), "--", color=colour, label=label)
     ax.set_xlabel("outlet D (d0)")
     ax.set_ylabel("discharge rate W (particles/s)")
     ax.set_title("2D Beverloo: W = C ρ √g (D − k d)^{3/2}", fontsize=9)
