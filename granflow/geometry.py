@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -11,37 +12,97 @@ from scipy.spatial import cKDTree
 from .interfaces import Segment
 
 
-def hopper_segments(theta_deg: float, outlet: float, height: float) -> list[Segment]:
-    """The two walls of a wedge hopper: full opening angle ``theta_deg`` between them, a
-    gap ``outlet`` between their lower ends at y = 0, rising to y = ``height``."""
-    half = math.radians(theta_deg) / 2.0
-    rise = complex(math.sin(half), math.cos(half))  # along the right wall, upwards
-    length = height / math.cos(half)
-    right_a = complex(outlet / 2.0, 0.0)
-    left_a = complex(-outlet / 2.0, 0.0)
-    right_b = right_a + length * rise
-    left_b = left_a + length * complex(-rise.real, rise.imag)
-    # inward normals: the right wall's faces -x (and down), the left wall's faces +x
-    right_side = complex(-math.cos(half), math.sin(half))
-    left_side = complex(math.cos(half), math.sin(half))
-    return [
-        Segment(left_a, left_b, left_side, "left"),
-        Segment(right_a, right_b, right_side, "right"),
-    ]
+@dataclass(frozen=True)
+class Hopper:
+    """A wedge hopper: full opening angle ``theta`` (degrees) between its walls, a gap
+    ``outlet`` between their lower ends at y = 0, walls rising to y = ``height``. Placement,
+    the outlet gate and the refill all ask this one object about the wedge."""
+
+    theta: float
+    outlet: float
+    height: float
+
+    @classmethod
+    def of(cls, table: Mapping[str, float] | None) -> Hopper | None:
+        """The hopper of a scene's ``[hopper]`` table (None when the scene has none)."""
+        if table is None:
+            return None
+        return cls(float(table["theta"]), float(table["outlet"]), float(table["height"]))
+
+    @property
+    def tan_half(self) -> float:
+        return math.tan(math.radians(self.theta) / 2.0)
+
+    def half_width(self, y: float) -> float:
+        """Half the distance between the wall lines at height ``y``."""
+        return self.outlet / 2.0 + y * self.tan_half
+
+    def segments(self) -> list[Segment]:
+        """The two walls, each starting at its lower end; ``lip`` puts the lowest wall disc
+        outside the outlet edge, so that the gap between the discs is the outlet itself."""
+        half = math.radians(self.theta) / 2.0
+        rise = complex(math.sin(half), math.cos(half))  # along the right wall, upwards
+        length = self.height / math.cos(half)
+        right_a = complex(self.outlet / 2.0, 0.0)
+        left_a = complex(-self.outlet / 2.0, 0.0)
+        right_b = right_a + length * rise
+        left_b = left_a + length * complex(-rise.real, rise.imag)
+        # inward normals: the right wall's faces -x (and down), the left wall's faces +x
+        right_side = complex(-math.cos(half), math.sin(half))
+        left_side = complex(math.cos(half), math.sin(half))
+        return [
+            Segment(left_a, left_b, left_side, "left", lip=-1.0 + 0j),
+            Segment(right_a, right_b, right_side, "right", lip=1.0 + 0j),
+        ]
+
+    def interior(self, margin: float) -> Callable[[np.ndarray], np.ndarray]:
+        """A predicate: True for points inside the wedge, at least ``margin`` from both walls."""
+        tan_half, cos_half = self.tan_half, math.cos(math.radians(self.theta) / 2.0)
+
+        def inside(z: np.ndarray) -> np.ndarray:
+            half_width = self.outlet / 2.0 + z.imag * tan_half
+            return (np.abs(z.real) + margin / cos_half <= half_width) & (z.imag >= 0)
+
+        return inside
+
+    def box(self, y0: float, y1: float) -> tuple[float, float, float, float]:
+        """The bounding box (x0, x1, y0, y1) of the wedge between heights y0 and y1."""
+        x = self.half_width(y1)
+        return (-x, x, y0, y1)
+
+    def area(self, y0: float, y1: float, margin: float = 0.0) -> float:
+        """Area of the wedge between heights y0 and y1, less a strip ``margin`` wide along
+        each wall (the part a particle centre can reach)."""
+        inset = margin / math.cos(math.radians(self.theta) / 2.0)
+        w0 = max(self.half_width(y0) - inset, 0.0)
+        w1 = max(self.half_width(y1) - inset, 0.0)
+        return (w0 + w1) * (y1 - y0)
 
 
-def hopper_interior(
-    theta_deg: float, outlet: float, margin: float
-) -> Callable[[np.ndarray], np.ndarray]:
-    """A predicate: True for points inside the wedge, at least ``margin`` from both walls."""
-    half = math.radians(theta_deg) / 2.0
-    tan_half, cos_half = math.tan(half), math.cos(half)
+def outlet_gap(pos: np.ndarray, diam: np.ndarray) -> float:
+    """The narrowest distance between the surfaces of discs left (x < 0) and right (x > 0)
+    of the axis: a hopper's real outlet. NaN when one side has none."""
+    left, right = pos.real < 0, pos.real > 0
+    if not left.any() or not right.any():
+        return math.nan
+    lowest = 2000  # the outlet is at the bottom: the lowest discs of each side suffice
+    sides = []
+    for side in (left, right):
+        p, d = pos[side], diam[side]
+        keep = np.argsort(p.imag, kind="stable")[:lowest]
+        sides.append((p[keep], d[keep]))
+    (pl, dl), (pr, dr) = sides
+    surface = np.abs(pl[:, None] - pr[None, :]) - 0.5 * (dl[:, None] + dr[None, :])
+    return float(surface.min())
 
-    def inside(z: np.ndarray) -> np.ndarray:
-        half_width = outlet / 2.0 + z.imag * tan_half
-        return (np.abs(z.real) + margin / cos_half <= half_width) & (z.imag >= 0)
 
-    return inside
+def segment_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """The narrowest distance between the ends of line walls left and right of the axis."""
+    ends = np.concatenate((a, b))
+    left, right = ends[ends.real < 0], ends[ends.real > 0]
+    if not len(left) or not len(right):
+        return math.nan
+    return float(np.abs(left[:, None] - right[None, :]).min())
 
 
 def place_random(

@@ -51,12 +51,15 @@ class ForceLaw:
 @dataclass(frozen=True)
 class Segment:
     """A straight wall from ``a`` to ``b``; ``side`` is the unit normal towards the flow
-    (complex, or None when both sides are open)."""
+    (complex, or None when both sides are open). ``lip``, when given, is the unit vector
+    from ``a`` to the centre of a wall model's first disc, whose surface then passes through
+    ``a``: an edge such as a hopper's outlet stays exactly where the scene puts it."""
 
     a: complex
     b: complex
     side: complex | None = None
     tag: str = ""
+    lip: complex | None = None
 
 
 @dataclass

@@ -23,7 +23,7 @@ from . import __version__, checkpoint, events
 from .contacts import ContactBatch, LineContacts, PairContacts
 from .errors import InstabilityError, SceneError
 from .events import Event
-from .geometry import hopper_interior, hopper_segments, place_random
+from .geometry import Hopper, outlet_gap, place_random, segment_gap
 from .interfaces import PHASES, ForceLaw, Integrator, Observer, Segment, Source, WallSet
 from .plugins import PluginManager, default_manager
 from .scene import Scene
@@ -65,8 +65,10 @@ class Simulation:
         self.rebuilds = 0
         self._ref = np.empty(0, np.complex128)
 
+        self.hopper = Hopper.of(scene.data.get("hopper"))
         segments = self._segments()
         self.walls = self._build_walls(segments)
+        self.outlet_gap = self._measure_outlet_gap()
         self.state = self._build_particles()
         self.force_laws = self._build_force_laws()
         history = tuple(dict.fromkeys(c for law in self.force_laws for c in law.history))
@@ -109,10 +111,7 @@ class Simulation:
     # -- building -------------------------------------------------------------------------
     def _segments(self) -> list[Segment]:
         scene = self.scene
-        hopper = scene.data.get("hopper")
-        segments = []
-        if hopper is not None:
-            segments += hopper_segments(hopper["theta"], hopper["outlet"], hopper["height"])
+        segments = self.hopper.segments() if self.hopper is not None else []
         for k, seg in enumerate(scene.table("walls").get("segments", [])):
             field = f"walls.segments[{k}]"
             try:
@@ -131,6 +130,15 @@ class Simulation:
         params = {k: v for k, v in self.scene.table("walls").items() if k != "segments"}
         model = self.plugins.create("wall_model", params.pop("model"), params, "walls")
         return model.build(segments, self.rng, self.scene.d0)
+
+    def _measure_outlet_gap(self) -> float | None:
+        """The outlet as built: the narrowest gap between the walls' surfaces (a hopper's)."""
+        if self.hopper is None:
+            return None
+        w = self.walls
+        if len(w.disc_pos):
+            return outlet_gap(w.disc_pos, w.disc_diam)
+        return segment_gap(w.seg_a, w.seg_b)
 
     def mass_of(self, diameters: np.ndarray) -> np.ndarray:
         """Masses by the scene's mass law: m(d0) * (d/d0)^3 (sphere) or ^2 (disc)."""
@@ -180,17 +188,15 @@ class Simulation:
 
     def _random_positions(self, diam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = self.scene.table("particles")
-        hopper = self.scene.data.get("hopper")
+        hopper = self.hopper
         inside = None
         if "region" in p:
             box = tuple(float(v) for v in p["region"])
         elif hopper is not None:
-            half = math.radians(hopper["theta"]) / 2
-            top_half_width = hopper["outlet"] / 2 + hopper["height"] * math.tan(half)
-            box = (-top_half_width, top_half_width, 2.0 * self.scene.d0, hopper["height"])
+            box = hopper.box(2.0 * self.scene.d0, hopper.height)
             wall_d = float(self.walls.disc_diam.max(initial=0.0))
             margin = 0.5 * float(diam.max(initial=0.0)) + wall_d + 0.05 * self.scene.d0
-            inside = hopper_interior(hopper["theta"], hopper["outlet"], margin)
+            inside = hopper.interior(margin)
         elif len(diam):
             raise SceneError("particles.region", None, "needed when the scene has no hopper")
         else:
@@ -499,6 +505,7 @@ class Simulation:
             "particles_discharged": self.event_counts[events.DISCHARGED],
             "particles_inserted": self.event_counts[events.INSERTED],
             "max_overlap_ratio": max_overlap / self.mean_diameter,
+            "outlet_gap": self.outlet_gap,
             "neighbour_rebuilds": self.rebuilds,
             "integrator": self.scene.table("integrator")["name"],
             "force_laws": [type(law).__name__ for law in self.force_laws],

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from granflow import Event, Simulation, Source
 from granflow.errors import SceneError, require
 from granflow.events import DISCHARGED
-from granflow.geometry import hopper_interior, place_random
+from granflow.geometry import place_random
 from granflow.triggers import At, Periodic
 
 
@@ -31,10 +29,10 @@ class Outlet(Source):
     def bind(self, simulation: Simulation) -> None:
         if self.opens_at <= 0:
             return
-        hopper = simulation.scene.data.get("hopper")
+        hopper = simulation.hopper
         if hopper is None:
             raise SceneError("sources.outlet.opens_at", self.opens_at, "needs a [hopper]")
-        half = 0.5 * hopper["outlet"] + 2.0 * simulation.scene.d0
+        half = 0.5 * hopper.outlet + 2.0 * simulation.scene.d0
         simulation.add_wall_segments("gate", -half, half, friction=True)
         self.gate_open = False
         self.open_step = max(1, round(self.opens_at / simulation.dt))
@@ -79,17 +77,15 @@ class Refill(Source):
         self.inserted = 0
 
     def bind(self, simulation: Simulation) -> None:
-        hopper = simulation.scene.data.get("hopper")
+        hopper = simulation.hopper
         if hopper is None:
             raise SceneError("sources.refill", {}, "needs a [hopper]")
-        height = float(hopper["height"])
+        height = hopper.height
         y0, y1 = self.band if self.band is not None else (0.9 * height, height - 1.0)
-        half = math.radians(hopper["theta"]) / 2
-        x = hopper["outlet"] / 2 + y1 * math.tan(half)
-        self.box = (-x, x, y0, y1)
+        self.box = hopper.box(y0, y1)
         wall_d = float(simulation.walls.disc_diam.max(initial=0.0))
         margin = simulation.scene.d0 * 1.5 + wall_d
-        self.inside = hopper_interior(hopper["theta"], hopper["outlet"], margin)
+        self.inside = hopper.interior(margin)
 
     def on_event(self, simulation: Simulation, event: Event) -> None:
         if event.type == DISCHARGED:

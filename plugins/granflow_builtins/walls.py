@@ -14,8 +14,11 @@ class ParticleWall(WallModel):
     """Each segment becomes a row of touching fixed discs, diameters drawn at random from
     ``diameters`` (two values = rough, as in the paper; one = smooth). Disc centres sit
     ``max(diameters)/2`` behind the segment, on the side away from the flow, so the largest
-    discs touch the segment line. ``friction = false`` switches off tangential forces
-    against these walls alone. Diameters are in the scene's length unit.
+    discs touch the segment line; where the segment has a ``lip`` (a hopper's outlet edge)
+    the first disc sits beyond its start instead, its surface through the start point, so
+    that the outlet between two walls is the gap the scene names. ``friction = false``
+    switches off tangential forces against these walls alone. Diameters are in the scene's
+    length unit.
     """
 
     def __init__(self, diameters: Sequence[float] = (0.4, 0.8), friction: bool = True) -> None:
@@ -42,7 +45,10 @@ class ParticleWall(WallModel):
             along = np.concatenate(([0.0], np.cumsum(0.5 * (d[:-1] + d[1:]))))
             keep = along <= length
             offset = -seg.side * r_max if seg.side is not None else 0.0
-            pos.append(seg.a + offset + direction * along[keep])
+            row = seg.a + offset + direction * along[keep]
+            if seg.lip is not None:
+                row[0] = seg.a + 0.5 * d[0] * seg.lip
+            pos.append(row)
             diam.append(d[keep])
         pos_all = np.concatenate(pos)
         return WallSet(
