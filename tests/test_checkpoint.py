@@ -38,3 +38,14 @@ def test_resume_matches_uninterrupted(overrides: list[str]) -> None:
 def test_garbage_is_not_a_checkpoint() -> None:
     with pytest.raises(ValueError, match="not a granflow checkpoint"):
         granflow.Simulation.from_checkpoint(b"not an npz file")
+
+
+def test_resuming_from_the_final_checkpoint_counts_one_run_end() -> None:
+    sim = granflow.Simulation(granflow.load_scene("small_hopper", ["scene.steps=200"]))
+    sim.run()
+    sim.finish()
+    again = granflow.Simulation.from_checkpoint(sim.checkpoint())
+    again.run(100)
+    again.finish()
+    assert again.event_counts["run_ended"] == 1
+    assert again.event_counts["run_started"] == 1
