@@ -15,10 +15,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import events
+
 if TYPE_CHECKING:
     from .simulation import Simulation
 
-FORMAT = "granflow-checkpoint-1"
+FORMAT = "granflow-checkpoint-2"  # 2: the insertion and discharge log digest
 
 
 def capture(sim: Simulation) -> bytes:
@@ -43,6 +45,7 @@ def capture(sim: Simulation) -> bytes:
         "rebuilds": sim.rebuilds,
         "event_counts": dict(sim.event_counts),
         "next_event_id": sim._next_event_id,
+        "log_digest": sim.log_digest,
         "line_tags": list(sim._line_segments),
         "groups": list(groups),
         "rng": sim.rng.bit_generator.state,
@@ -90,8 +93,10 @@ def restore(sim: Simulation, meta: dict[str, Any], arrays: dict[str, np.ndarray]
     sim.max_overlap = float(meta["max_overlap"])
     sim._window_overlap = float(meta["window_overlap"])
     sim.rebuilds = int(meta["rebuilds"])
-    sim.event_counts.update(meta["event_counts"])
+    lifecycle = (events.RUN_STARTED, events.RUN_ENDED)  # counted afresh by each run segment
+    sim.event_counts.update({k: v for k, v in meta["event_counts"].items() if k not in lifecycle})
     sim._next_event_id = int(meta["next_event_id"])
+    sim.log_digest = str(meta["log_digest"])
     sim.rng.bit_generator.state = meta["rng"]
     sim.integrator.restore_state(meta["integrator"])
     for source, saved in zip(sim.sources, meta["sources"], strict=True):

@@ -15,9 +15,10 @@ RUN_ENDED = "run_ended"
 
 @dataclass(frozen=True)
 class Event:
-    """One event: ``type`` names it, ``ids`` are the particle ids it concerns."""
+    """One event: ``type`` names it, ``ids`` are the particle ids it concerns. ``id`` numbers
+    the run's own events in order; a note about the run (a checkpoint written) has None."""
 
-    id: int
+    id: int | None
     type: str
     step: int
     t: float

@@ -9,6 +9,7 @@ between.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 import warnings
@@ -34,6 +35,10 @@ from .triggers import Periodic
 _PARK_Y = -1.0e9  # discharged particles wait here, out of reach, until the next rebuild
 
 
+def _ids(ids: np.ndarray | None) -> np.ndarray:
+    return np.empty(0, np.int64) if ids is None else np.asarray(ids, np.int64)
+
+
 class Simulation:
     """A running scene: state, contacts, plugins, step counter and event stream."""
 
@@ -54,6 +59,7 @@ class Simulation:
         self.skin = float(scene.table("neighbours")["skin"])
         self.event_counts: Counter[str] = Counter()
         self._next_event_id = 0
+        self.log_digest = hashlib.sha256().hexdigest()  # chained over insertions, discharges
         self._started = False
         self._finished: dict[str, Any] | None = None
         self._resumed = False
@@ -299,23 +305,30 @@ class Simulation:
         return ids
 
     def emit(self, kind: str, ids: np.ndarray | None = None, **data: Any) -> Event:
-        """Create an event and hand it to sources, observers and the plugin hook."""
-        event = Event(
-            self._next_event_id,
-            kind,
-            self.step,
-            self.time,
-            np.empty(0, np.int64) if ids is None else np.asarray(ids, np.int64),
-            data,
-        )
+        """Create an event of the run and hand it to sources, observers and the plugin hook.
+        Insertions and discharges also extend ``log_digest``, which ``state_sha256`` covers."""
+        event = Event(self._next_event_id, kind, self.step, self.time, _ids(ids), data)
         self._next_event_id += 1
         self.event_counts[kind] += len(event.ids) if len(event.ids) else 1
+        if kind in (events.INSERTED, events.DISCHARGED):
+            link = f"{self.log_digest} {kind} {self.step} ".encode() + event.ids.tobytes()
+            self.log_digest = hashlib.sha256(link).hexdigest()
+        self._deliver(event)
+        return event
+
+    def note(self, kind: str, **data: Any) -> Event:
+        """An event about the run rather than of it (a checkpoint written): delivered like
+        any other but without an id or a count, so recording a run changes none of its own."""
+        event = Event(None, kind, self.step, self.time, _ids(None), data)
+        self._deliver(event)
+        return event
+
+    def _deliver(self, event: Event) -> None:
         for source in self.sources:
             source.on_event(self, event)
         for observer in self.observers:
             observer.on_event(self, event)
         self.plugins.hook.granflow_event(simulation=self, event=event)
-        return event
 
     def publish(self, topic: str, values: dict[str, Any]) -> None:
         """Hand a measurement (name -> number or array) to every observer, so that recorders
@@ -509,8 +522,13 @@ class Simulation:
             "neighbour_rebuilds": self.rebuilds,
             "integrator": self.scene.table("integrator")["name"],
             "force_laws": [type(law).__name__ for law in self.force_laws],
-            "state_sha256": self.state.sha256(),
+            "state_sha256": self.state_sha256(),
         }
+
+    def state_sha256(self) -> str:
+        """Hash of the particles in play (ids, positions, velocities) and of the run's log of
+        insertions and discharges: two runs that end empty still differ by how they got there."""
+        return hashlib.sha256(f"{self.state.sha256()} {self.log_digest}".encode()).hexdigest()
 
     def finish(self) -> dict[str, Any]:
         """End the run: final stability check, run-ended notifications; returns the summary."""

@@ -90,7 +90,7 @@ def test_round_trip(tmp_path: Path) -> None:
     steps = [step for step, _ in record.checkpoints()]
     assert steps == record.checkpoint_steps() == [0, 2500, 5000, 5050]
     resumed = granflow.Simulation.from_checkpoint(record.last_checkpoint())
-    assert resumed.step == 5050 and resumed.state.sha256() == summary["state_sha256"]
+    assert resumed.step == 5050 and resumed.state_sha256() == summary["state_sha256"]
     assert record.summary["state_sha256"] == summary["state_sha256"]
 
 

@@ -234,7 +234,7 @@ class McapRecorder(Observer):
             self._last[CHECKPOINT] = sim.step
             data = {"attachment": name, "size": len(blob)}
             if emit:
-                sim.emit(CHECKPOINT, **data)
+                sim.note(CHECKPOINT, **data)
             else:
                 writer.write_event(
                     {"id": None, "type": CHECKPOINT, "step": sim.step, "t": sim.time, "ids": []}
