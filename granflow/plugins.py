@@ -10,6 +10,7 @@ import pluggy
 
 from . import hookspec
 from .errors import PluginError, SceneError
+from .params import parameters_of
 
 ENTRY_POINT_GROUP = "granflow"
 
@@ -66,7 +67,11 @@ class PluginManager:
         return merged
 
     def create(self, kind: str, name: str, params: dict[str, Any], field: str) -> Any:
-        """Instantiate plugin ``name`` with the scene's parameters, naming bad fields."""
+        """Instantiate plugin ``name`` with the scene's parameters, naming bad fields.
+
+        A class that declares its parameters (``granflow.params.declare``) has them
+        converted and checked by the declarations; any other is checked against its
+        signature."""
         available = self.registry(kind)
         if name not in available:
             known = ", ".join(sorted(available)) or "none"
@@ -74,18 +79,20 @@ class PluginManager:
         cls = available[name]
         signature = inspect.signature(cls)
         accepts_any = any(p.kind is p.VAR_KEYWORD for p in signature.parameters.values())
+        valid = ", ".join(parameters_of(cls) or signature.parameters) or "none"
         for key, value in params.items():
             if key not in signature.parameters and not accepts_any:
-                known = ", ".join(signature.parameters) or "none"
-                raise SceneError(f"{field}.{key}", value, f"unknown parameter (known: {known})")
-        try:
-            signature.bind(**params)
-        except TypeError as exc:
-            raise SceneError(field, params, str(exc)) from exc
+                raise SceneError(f"{field}.{key}", value, f"unknown parameter (valid: {valid})")
+        for p in signature.parameters.values():
+            named = p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+            if named and p.default is p.empty and p.name not in params:
+                raise SceneError(f"{field}.{p.name}", None, "missing")
         try:
             return cls(**params)
         except SceneError as exc:
             raise SceneError(f"{field}.{exc.field}", exc.value, exc.reason) from None
+        except (TypeError, ValueError) as exc:  # a plugin that checks its values its own way
+            raise SceneError(field, params, f"{type(exc).__name__}: {exc}") from None
 
 
 @cache

@@ -11,7 +11,6 @@ dotted field and the value.
 from __future__ import annotations
 
 import copy
-import math
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -20,42 +19,85 @@ from pathlib import Path
 from typing import Any
 
 from .errors import SceneError, require
+from .params import (
+    ABSENT,
+    Param,
+    array_of,
+    convert_table,
+    integer,
+    non_negative_real,
+    one_of,
+    positive_real,
+    real,
+    real_in,
+    text,
+)
 
 UNITS = {
     "paper": "lengths in d0, masses in the mass of a d0 particle, time in s (g = 10)",
     "si": "metres, kilograms, seconds; numbers are taken as given",
 }
 
-DEFAULTS: dict[str, Any] = {
-    "scene": {"name": "unnamed", "seed": 0, "units": "paper", "gravity": 10.0},
-    "walls": {"model": "particle_wall"},
-    "integrator": {"name": "velocity_verlet"},
-    "neighbours": {},
-    "stability": {"max_overlap": 0.25, "check_every": 100, "preflight": "refuse"},
-}
+_XY = array_of(real, length=2)
 
-CORE_KEYS: dict[str, set[str] | None] = {
-    "scene": {"name", "description", "seed", "dt", "steps", "units", "gravity"},
-    "hopper": {"theta", "outlet", "height"},
-    "walls": None,  # model parameters are free-form, checked by the wall model
-    "particles": {
-        "count",
-        "diameter",
-        "width",
-        "mass",
-        "mass_law",
-        "region",
-        "positions",
-        "velocities",
-        "diameters",
+# Every core key, declared once: its type and range, unit, description and default. A table
+# the scene leaves out gets the defaults of the sections marked in FILLED; [hopper] and
+# [particles] are checked where given. Plugin tables are declared by their plugins.
+CORE: dict[str, dict[str, Param]] = {
+    "scene": {
+        "name": Param(text, "the run's name (its default output folder)", default="unnamed"),
+        "description": Param(text, "one line for `granflow scenes`", default=ABSENT),
+        "seed": Param(integer(low=0), "every random draw goes through this seed", default=0),
+        "dt": Param(positive_real, "time step", "s"),
+        "steps": Param(integer(low=1), "steps to run"),
+        "units": Param(one_of(*UNITS), "how to read every number (a label)", default="paper"),
+        "gravity": Param(non_negative_real, "magnitude, pointing -y", "length/s^2", default=10.0),
     },
-    "forces": None,
-    "integrator": None,
-    "neighbours": {"skin"},
-    "sources": None,
-    "observers": None,
-    "stability": {"max_overlap", "check_every", "preflight"},
+    "hopper": {
+        "theta": Param(
+            real_in(0, 180, low_open=True, high_open=True),
+            "full opening angle between the walls",
+            "degrees",
+        ),
+        "outlet": Param(positive_real, "D: the gap between the walls' lower ends", "length"),
+        "height": Param(positive_real, "height of the walls above the outlet", "length"),
+    },
+    "particles": {
+        "count": Param(integer(low=0), "particles placed at random in the hopper", default=0),
+        "diameter": Param(positive_real, "d0, the mean diameter", "length", default=1.0),
+        "width": Param(real_in(0, 0.5), "relative width w of the Gaussian sizes", default=0.0),
+        "mass": Param(positive_real, "mass of a d0 particle", "mass", default=1.0),
+        "mass_law": Param(one_of("sphere", "disc"), "m ~ d^3 or d^2", default="sphere"),
+        "region": Param(array_of(real, length=4), "[x0, x1, y0, y1] to place in", default=ABSENT),
+        "positions": Param(array_of(_XY), "explicit [x, y] per particle", "length", ABSENT),
+        "velocities": Param(array_of(_XY), "[vx, vy] per position", "length/s", ABSENT),
+        "diameters": Param(array_of(positive_real), "one per position", "length", ABSENT),
+    },
+    "walls": {
+        "model": Param(text, "wall model plugin", default="particle_wall"),
+    },
+    "integrator": {
+        "name": Param(text, "integrator plugin", default="velocity_verlet"),
+    },
+    "neighbours": {
+        "skin": Param(positive_real, "Verlet skin (default 0.2 d0)", "length", default=ABSENT),
+    },
+    "stability": {
+        "max_overlap": Param(
+            real_in(0, 1, low_open=True),
+            "stop when an overlap passes this share of d",
+            default=0.25,
+        ),
+        "check_every": Param(integer(low=1), "steps between stability checks", default=100),
+        "preflight": Param(
+            one_of("refuse", "warn", "off"), "what the pre-flight does", default="refuse"
+        ),
+    },
 }
+FILLED = ("scene", "walls", "integrator", "neighbours", "stability")
+# Tables whose other keys are a plugin's parameters, checked by the plugin.
+OPEN = {"walls", "integrator"}
+PLUGIN_SECTIONS = ("forces", "sources", "observers")
 
 
 def builtin_scene_names() -> list[str]:
@@ -131,13 +173,9 @@ class Scene:
     d0: float = field(init=False)
 
     def __post_init__(self) -> None:
-        merged = copy.deepcopy(DEFAULTS)
-        for section, table in self.data.items():
-            if isinstance(table, dict) and isinstance(merged.get(section), dict):
-                merged[section].update(table)
-            else:
-                merged[section] = table
-        self.data = merged
+        self.data = copy.deepcopy(self.data)
+        for section in FILLED:
+            self.data.setdefault(section, {})
         self._validate()
 
     # -- construction -------------------------------------------------------------------
@@ -188,58 +226,36 @@ class Scene:
 
     # -- validation ---------------------------------------------------------------------
     def _validate(self) -> None:
+        known = [*CORE, *PLUGIN_SECTIONS]
         for section, table in self.data.items():
-            require(section in CORE_KEYS, section, table, "unknown section")
+            require(
+                section in known, section, table, f"unknown section (valid: {', '.join(known)})"
+            )
             require(isinstance(table, dict), section, table, "must be a table")
-            allowed = CORE_KEYS[section]
-            if allowed is not None:
-                for key, value in table.items():
-                    require(key in allowed, f"{section}.{key}", value, "unknown key")
+        for section, declared in CORE.items():
+            if section not in self.data:
+                continue
+            table = self.data[section]
+            core = {k: v for k, v in table.items() if k in declared or section not in OPEN}
+            converted = convert_table(core, declared, section, fill=section in FILLED)
+            self.data[section] = {**table, **converted}
         sc = self.data["scene"]
-        self.name = str(sc["name"])
-        self.seed = self._number("scene.seed", sc["seed"], integer=True)
-        require("dt" in sc, "scene.dt", None, "missing")
-        require("steps" in sc, "scene.steps", None, "missing")
-        self.dt = self._number("scene.dt", sc["dt"])
-        require(self.dt > 0, "scene.dt", sc["dt"], "must be > 0")
-        self.steps = self._number("scene.steps", sc["steps"], integer=True)
-        require(self.steps > 0, "scene.steps", sc["steps"], "must be > 0")
-        self.units = sc["units"]
-        require(self.units in UNITS, "scene.units", self.units, f"must be one of {list(UNITS)}")
-        self.gravity = self._number("scene.gravity", sc["gravity"])
-        require(self.gravity >= 0, "scene.gravity", sc["gravity"], "must be >= 0 (points -y)")
+        self.name, self.seed, self.dt = sc["name"], sc["seed"], sc["dt"]
+        self.steps, self.units, self.gravity = sc["steps"], sc["units"], sc["gravity"]
         self._validate_particles()
         self._validate_hopper()
-        neighbours = self.data["neighbours"]
-        neighbours.setdefault("skin", 0.2 * self.d0)  # the Verlet skin scales with d0
-        skin = self._number("neighbours.skin", neighbours["skin"])
-        require(skin > 0, "neighbours.skin", skin, "must be > 0")
-        st = self.data["stability"]
-        mo = self._number("stability.max_overlap", st["max_overlap"])
-        require(0 < mo <= 1, "stability.max_overlap", mo, "must be in (0, 1]")
-        ce = self._number("stability.check_every", st["check_every"], integer=True)
-        require(ce >= 1, "stability.check_every", ce, "must be >= 1")
-        pf = st["preflight"]
-        require(
-            pf in ("refuse", "warn", "off"),
-            "stability.preflight",
-            pf,
-            "must be 'refuse', 'warn' or 'off'",
-        )
-        for section in ("forces", "sources", "observers"):
+        self.data["neighbours"].setdefault("skin", 0.2 * self.d0)  # the skin scales with d0
+        for section in PLUGIN_SECTIONS:
             for name, params in self.table(section).items():
                 require(isinstance(params, dict), f"{section}.{name}", params, "must be a table")
-        require(
-            isinstance(self.data["integrator"].get("name"), str),
-            "integrator.name",
-            self.data["integrator"].get("name"),
-            "must be a string",
-        )
 
     def _validate_particles(self) -> None:
-        p = self.table("particles")
-        self.d0 = self._number("particles.diameter", p.get("diameter", 1.0))
-        require(self.d0 > 0, "particles.diameter", self.d0, "must be > 0")
+        p = self.data.setdefault("particles", {})
+        defaults = {k: v.default for k, v in CORE["particles"].items() if v.default is not ABSENT}
+        if "positions" in p:
+            defaults.pop("count")
+        self.data["particles"] = p = {**defaults, **p}
+        self.d0 = p["diameter"]
         if "positions" in p:
             n = len(p["positions"])
             for key in ("velocities", "diameters"):
@@ -250,31 +266,8 @@ class Scene:
                         len(p[key]),
                         f"must have one entry per position ({n})",
                     )
-            if "diameters" in p:
-                for d in p["diameters"]:
-                    require(
-                        self._number("particles.diameters", d) > 0,
-                        "particles.diameters",
-                        d,
-                        "must be > 0",
-                    )
-        else:
-            count = self._number("particles.count", p.get("count", 0), integer=True)
-            require(count >= 0, "particles.count", count, "must be >= 0")
-        width = self._number("particles.width", p.get("width", 0.0))
-        require(0 <= width <= 0.5, "particles.width", width, "must be in [0, 0.5]")
-        mass = self._number("particles.mass", p.get("mass", 1.0))
-        require(mass > 0, "particles.mass", mass, "must be > 0")
-        law = p.get("mass_law", "sphere")
-        require(law in ("sphere", "disc"), "particles.mass_law", law, "must be 'sphere' or 'disc'")
         if "region" in p:
             r = p["region"]
-            require(
-                isinstance(r, list) and len(r) == 4,
-                "particles.region",
-                r,
-                "must be [x0, x1, y0, y1]",
-            )
             require(
                 r[0] < r[1] and r[2] < r[3], "particles.region", r, "must have x0 < x1 and y0 < y1"
             )
@@ -283,26 +276,9 @@ class Scene:
         h = self.data.get("hopper")
         if h is None:
             return
-        for key in ("theta", "outlet", "height"):
-            require(key in h, f"hopper.{key}", None, "missing")
-        theta = self._number("hopper.theta", h["theta"])
-        require(0 < theta < 180, "hopper.theta", h["theta"], "must be in (0, 180) degrees")
-        outlet = self._number("hopper.outlet", h["outlet"])
         require(
-            outlet >= self.d0,
+            h["outlet"] >= self.d0,
             "hopper.outlet",
             h["outlet"],
             f"narrower than a particle (d0 = {self.d0})",
         )
-        height = self._number("hopper.height", h["height"])
-        require(height > 0, "hopper.height", h["height"], "must be > 0")
-
-    @staticmethod
-    def _number(name: str, value: Any, integer: bool = False) -> Any:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise SceneError(name, value, "must be a number")
-        if integer:
-            require(float(value).is_integer(), name, value, "must be a whole number")
-            return int(value)
-        require(math.isfinite(value), name, value, "must be finite")
-        return float(value)

@@ -149,14 +149,14 @@ class Simulation:
     def mass_of(self, diameters: np.ndarray) -> np.ndarray:
         """Masses by the scene's mass law: m(d0) * (d/d0)^3 (sphere) or ^2 (disc)."""
         p = self.scene.table("particles")
-        exponent = 3.0 if p.get("mass_law", "sphere") == "sphere" else 2.0
-        return float(p.get("mass", 1.0)) * (np.asarray(diameters) / self.scene.d0) ** exponent
+        exponent = 3.0 if p["mass_law"] == "sphere" else 2.0
+        return p["mass"] * (np.asarray(diameters) / self.scene.d0) ** exponent
 
     def draw_diameters(self, count: int) -> np.ndarray:
         """Diameters from the scene's distribution: d0, or Gaussian of relative width w
         truncated at two widths (and at 0.1 d0)."""
         p = self.scene.table("particles")
-        d0, w = self.scene.d0, float(p.get("width", 0.0))
+        d0, w = self.scene.d0, p["width"]
         d = np.full(count, d0)
         if w > 0:
             lo, hi = max(d0 * (1 - 2 * w), 0.1 * d0), d0 * (1 + 2 * w)
@@ -181,7 +181,7 @@ class Simulation:
                     f"particles {a} and {b} are at the same place",
                 )
         else:
-            count = int(p.get("count", 0))
+            count = p["count"]
             diam = self.draw_diameters(count)
             pos, diam = self._random_positions(diam)
             vel = np.zeros(count, np.complex128)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from granflow import ContactBatch, ForceLaw
-from granflow.errors import require
+from granflow.params import Param, boolean, declare, non_negative_real, positive_real
 
 HERTZ_TIME = 3.2181  # head-on Hertz contact time is 3.2181 (m_eff / Y)^(2/5) v^(-1/5)
 
@@ -20,9 +20,9 @@ class Hertz(ForceLaw):
 
     phase = "normal"
 
+    @declare(Y=Param(positive_real, "Hertz modulus: F_n = Y xi^(3/2)", "force/length^1.5"))
     def __init__(self, Y: float) -> None:  # noqa: N803 - the paper's symbol
-        require(Y > 0, "Y", Y, "must be > 0")
-        self.Y = float(Y)
+        self.Y = Y
 
     def add_forces(self, c: ContactBatch) -> None:
         c.fn += self.Y * (c.xi * np.sqrt(c.xi))
@@ -39,9 +39,9 @@ class Hooke(ForceLaw):
 
     phase = "normal"
 
+    @declare(k=Param(positive_real, "spring stiffness: F_n = k xi", "force/length"))
     def __init__(self, k: float) -> None:
-        require(k > 0, "k", k, "must be > 0")
-        self.k = float(k)
+        self.k = k
 
     def add_forces(self, c: ContactBatch) -> None:
         c.fn += self.k * c.xi
@@ -60,10 +60,13 @@ class NormalDashpot(ForceLaw):
 
     phase = "normal"
 
+    @declare(
+        gamma=Param(non_negative_real, "damping rate: F_n += gamma m_eff v_n", "1/s"),
+        clip=Param(boolean, "clip the total normal force at zero (no attraction)"),
+    )
     def __init__(self, gamma: float, clip: bool = False) -> None:
-        require(gamma >= 0, "gamma", gamma, "must be >= 0")
-        self.gamma = float(gamma)
-        self.clip = bool(clip)
+        self.gamma = gamma
+        self.clip = clip
         if self.clip:
             self.phase = "normal_cap"
 
@@ -81,9 +84,9 @@ class ViscousShear(ForceLaw):
 
     phase = "tangential"
 
+    @declare(gamma_s=Param(non_negative_real, "shear damping: F_t = -gamma_s m_eff v_t", "1/s"))
     def __init__(self, gamma_s: float) -> None:
-        require(gamma_s >= 0, "gamma_s", gamma_s, "must be >= 0")
-        self.gamma_s = float(gamma_s)
+        self.gamma_s = gamma_s
 
     def add_forces(self, c: ContactBatch) -> None:
         c.ft -= self.gamma_s * (c.m_touch * c.vt)
@@ -106,11 +109,13 @@ class Cundall(ForceLaw):
     phase = "tangential_cap"
     history = ("delta_s",)
 
+    @declare(
+        k_s=Param(positive_real, "tangential spring stiffness: F_t = -k_s delta_s", "force/length"),
+        mu=Param(non_negative_real, "Coulomb friction coefficient: |F_t| <= mu |F_n|"),
+    )
     def __init__(self, k_s: float, mu: float) -> None:
-        require(k_s > 0, "k_s", k_s, "must be > 0")
-        require(mu >= 0, "mu", mu, "must be >= 0")
-        self.k_s = float(k_s)
-        self.mu = float(mu)
+        self.k_s = k_s
+        self.mu = mu
 
     def add_forces(self, c: ContactBatch) -> None:
         spring = c.history["delta_s"]

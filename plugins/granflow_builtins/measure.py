@@ -11,6 +11,7 @@ from granflow.analysis import BOX, BoxGrid, WindowMean
 from granflow.errors import require
 from granflow.events import DISCHARGED
 from granflow.io import atomic_write
+from granflow.params import Param, declare, integer, positive_real, text
 from granflow.triggers import Periodic
 
 
@@ -22,6 +23,14 @@ class DensityProbe(Observer):
     published on the ``density`` topic (so recorders keep them) and written to
     ``density.npz`` at the end."""
 
+    @declare(
+        box=Param(positive_real, "side of the counting boxes", "length"),
+        n_avg=Param(integer(low=1), "steps averaged per window"),
+        sample_every=Param(integer(low=1), "steps between samples (must divide n_avg)"),
+        probe_height=Param(positive_real, "height of the probe box above the outlet", "length"),
+        top=Param(positive_real, "top of the column of boxes", "length"),
+        file=Param(text, "file name in the run's output folder"),
+    )
     def __init__(
         self,
         box: float = BOX,
@@ -31,16 +40,7 @@ class DensityProbe(Observer):
         top: float = 60.0,
         file: str = "density.npz",
     ) -> None:
-        require(box > 0, "box", box, "must be > 0")
-        require(isinstance(n_avg, int) and n_avg >= 1, "n_avg", n_avg, "must be an integer >= 1")
-        require(
-            isinstance(sample_every, int)
-            and 1 <= sample_every <= n_avg
-            and n_avg % sample_every == 0,
-            "sample_every",
-            sample_every,
-            "must divide n_avg",
-        )
+        require(n_avg % sample_every == 0, "sample_every", sample_every, "must divide n_avg")
         require(top > probe_height > 0, "top", top, "must exceed probe_height > 0")
         below = int(np.floor((probe_height - box / 2) / box))  # whole boxes below the probe
         y_lo = probe_height - box / 2 - below * box
@@ -93,10 +93,12 @@ class ClogDetector(Observer):
     remain (after the first discharge, so the initial fall is not a clog), and
     ``clog_ended`` when the flow resumes. Checks every ``every`` steps."""
 
+    @declare(
+        quiet=Param(positive_real, "a clog: no particle has left for this long", "s"),
+        every=Param(integer(low=1), "steps between checks"),
+    )
     def __init__(self, quiet: float = 0.5, every: int = 100) -> None:
-        require(quiet > 0, "quiet", quiet, "must be > 0")
-        require(isinstance(every, int) and every >= 1, "every", every, "must be an integer >= 1")
-        self.quiet = float(quiet)
+        self.quiet = quiet
         self.trigger = Periodic(every)
         self.last_discharge: float | None = None
         self.clogged = False

@@ -9,6 +9,7 @@ import numpy as np
 from granflow import Observer, Simulation
 from granflow.errors import require
 from granflow.io import atomic_write
+from granflow.params import Param, array_of, declare, integer, optional, text
 from granflow.triggers import periodic_or_at
 
 
@@ -16,6 +17,11 @@ class Snapshots(Observer):
     """Keeps particle positions and diameters at the steps ``at`` (and/or every ``every``
     steps) and writes them to ``snapshots.npz`` in the run's output folder at the end."""
 
+    @declare(
+        at=Param(optional(array_of(integer(low=0))), "steps to keep"),
+        every=Param(optional(integer(low=1)), "keep every this many steps"),
+        file=Param(text, "file name in the run's output folder"),
+    )
     def __init__(
         self, at: list[int] | None = None, every: int | None = None, file: str = "snapshots.npz"
     ) -> None:

@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from granflow import Event, Observer, Simulation
-from granflow.errors import SceneError, require
+from granflow.errors import SceneError
+from granflow.params import Param, declare, file_path, integer, one_of, optional, text
 from granflow.record.mcap_io import (
     ENCODINGS,
     METADATA_RUN,
@@ -51,6 +52,17 @@ class McapRecorder(Observer):
     ``"json"`` (foxglove's JSON form, which Rerun keeps only as raw messages).
     """
 
+    @declare(
+        frames_every=Param(integer(low=0), "steps between particle frames (0: none)"),
+        stats_every=Param(integer(low=0), "steps between statistics samples (0: none)"),
+        checkpoint_every=Param(integer(low=0), "steps between checkpoints (0: none)"),
+        file=Param(text, "file name in the run's output folder"),
+        chunk_size=Param(integer(low=1024), "uncompressed bytes per chunk", "bytes"),
+        path=Param(optional(file_path), "write here instead of the output folder"),
+        frame_encoding=Param(one_of(*ENCODINGS), "how particle frames are encoded"),
+        run_id=Param(optional(text), "the run's id (default: a new random one)"),
+        parent_run_id=Param(optional(text), "the run this one continues"),
+    )
     def __init__(
         self,
         frames_every: int = 100,
@@ -63,23 +75,6 @@ class McapRecorder(Observer):
         run_id: str | None = None,
         parent_run_id: str | None = None,
     ) -> None:
-        for name, value in (
-            ("frames_every", frames_every),
-            ("stats_every", stats_every),
-            ("checkpoint_every", checkpoint_every),
-        ):
-            ok = isinstance(value, int) and not isinstance(value, bool) and value >= 0
-            require(ok, name, value, "must be an integer >= 0 (0: never)")
-        require(
-            isinstance(chunk_size, int) and chunk_size >= 1024,
-            "chunk_size",
-            chunk_size,
-            "must be an integer >= 1024 (bytes)",
-        )
-        require(bool(file) and isinstance(file, str), "file", file, "must be a file name")
-        require(
-            frame_encoding in ENCODINGS, "frame_encoding", frame_encoding, f"one of {ENCODINGS}"
-        )
         self.frames_every, self.stats_every = frames_every, stats_every
         self.checkpoint_every = checkpoint_every
         self.file, self.chunk_size, self.frame_encoding = file, chunk_size, frame_encoding

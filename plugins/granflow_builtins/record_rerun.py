@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 
 from granflow import Observer, Simulation
-from granflow.errors import require
 from granflow.events import Event
+from granflow.params import Param, declare, integer, one_of, optional, positive_real, text
 from granflow.record import rerun_log as rl
 from granflow.record.model import Frame, RunInfo, Statistics, line_walls_of
 from granflow.triggers import Periodic
@@ -25,6 +25,12 @@ class RerunRecorder(Observer):
     runs on the steps between two of its trigger steps.
     """
 
+    @declare(
+        every=Param(integer(low=1), "steps between frames"),
+        file=Param(text, "file name in the run's output folder"),
+        color_by=Param(one_of(*rl.COLOR_MODES), "what the disc colours show"),
+        speed_scale=Param(optional(positive_real), "speed of full colour", "length/s"),
+    )
     def __init__(
         self,
         every: int = 100,
@@ -32,11 +38,7 @@ class RerunRecorder(Observer):
         color_by: str = "speed",
         speed_scale: float | None = None,
     ) -> None:
-        ok = isinstance(every, int) and not isinstance(every, bool) and every >= 1
-        require(ok, "every", every, "must be an integer >= 1")
-        require(color_by in rl.COLOR_MODES, "color_by", color_by, f"one of {rl.COLOR_MODES}")
-        require(speed_scale is None or speed_scale > 0, "speed_scale", speed_scale, "must be > 0")
-        self.trigger = Periodic(int(every))
+        self.trigger = Periodic(every)
         self.file = file
         self.color_by = color_by
         self.speed_scale = speed_scale

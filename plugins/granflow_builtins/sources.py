@@ -8,6 +8,7 @@ from granflow import Event, Simulation, Source
 from granflow.errors import SceneError, require
 from granflow.events import DISCHARGED
 from granflow.geometry import place_random
+from granflow.params import Param, array_of, declare, integer, non_negative_real, optional, real
 from granflow.triggers import At, Periodic
 
 
@@ -17,12 +18,17 @@ class Outlet(Source):
     line-wall gate closes the hopper's outlet at y = 0 until that time, then opens with an
     ``outlet_opened`` event."""
 
+    @declare(
+        below=Param(real, "particles below this height leave the run", "length"),
+        every=Param(integer(low=1), "steps between checks"),
+        opens_at=Param(
+            non_negative_real, "time the gate across the outlet opens (0: no gate)", "s"
+        ),
+    )
     def __init__(self, below: float = -2.0, every: int = 10, opens_at: float = 0.0) -> None:
-        require(isinstance(every, int) and every >= 1, "every", every, "must be an integer >= 1")
-        require(opens_at >= 0, "opens_at", opens_at, "must be >= 0")
-        self.below = float(below)
-        self.every = int(every)
-        self.opens_at = float(opens_at)
+        self.below = below
+        self.every = every
+        self.opens_at = opens_at
         self.trigger = Periodic(self.every)
         self.gate_open = True
 
@@ -67,12 +73,19 @@ class Refill(Source):
     particles that find no room wait for the next check. ``band`` = (y0, y1) defaults to the
     top tenth of the hopper."""
 
+    @declare(
+        every=Param(integer(low=1), "steps between refills"),
+        band=Param(
+            optional(array_of(real, length=2)),
+            "heights [y0, y1] to insert between (default: the top tenth of the hopper)",
+            "length",
+        ),
+    )
     def __init__(self, every: int = 100, band: list[float] | None = None) -> None:
-        require(isinstance(every, int) and every >= 1, "every", every, "must be an integer >= 1")
         if band is not None:
-            require(len(band) == 2 and band[0] < band[1], "band", band, "must be [y0, y1]")
+            require(band[0] < band[1], "band", band, "must be [y0, y1] with y0 < y1")
         self.band = band
-        self.trigger = Periodic(int(every))
+        self.trigger = Periodic(every)
         self.pending = 0
         self.inserted = 0
 

@@ -7,7 +7,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from granflow import Segment, WallModel, WallSet
-from granflow.errors import require
+from granflow.params import Param, array_of, boolean, declare, positive_real
+
+FRICTION = Param(boolean, "tangential forces against these walls (false: frictionless walls)")
 
 
 class ParticleWall(WallModel):
@@ -21,18 +23,17 @@ class ParticleWall(WallModel):
     length unit.
     """
 
+    @declare(
+        diameters=Param(
+            array_of(positive_real, min_length=1),
+            "wall disc diameters drawn at random (one value: smooth walls)",
+            "length",
+        ),
+        friction=FRICTION,
+    )
     def __init__(self, diameters: Sequence[float] = (0.4, 0.8), friction: bool = True) -> None:
-        diameters = list(diameters) if isinstance(diameters, list | tuple) else [diameters]
-        require(len(diameters) >= 1, "diameters", diameters, "give at least one diameter")
-        for d in diameters:
-            require(
-                isinstance(d, int | float) and d > 0,
-                "diameters",
-                diameters,
-                "must be positive numbers",
-            )
         self.diameters = np.asarray(diameters, float)
-        self.friction = bool(friction)
+        self.friction = friction
 
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
         pos, diam = [], []
@@ -62,8 +63,9 @@ class LineWall(WallModel):
     """Each segment is an exact line; a touching particle feels the forces of a disc of
     diameter d0 and infinite mass at the contact point."""
 
+    @declare(friction=FRICTION)
     def __init__(self, friction: bool = True) -> None:
-        self.friction = bool(friction)
+        self.friction = friction
 
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
         return WallSet(
