@@ -9,14 +9,49 @@ import argparse
 import sys
 import warnings
 from pathlib import Path
+from typing import NoReturn
 
 from . import __version__
 from .errors import GranflowError, SceneError
 from .io import write_json
+from .outputs import check_new_file, check_writable_folder, remove, stale_run_files
 from .plugins import KINDS, default_manager
-from .progress import Progress
-from .scene import Scene, builtin_scene_names
+from .progress import PlacementProgress, Progress
+from .scene import Scene, apply_override, builtin_scene_names, parse_override, remove_key
 from .simulation import Simulation
+
+
+class _UsageError(GranflowError):
+    """A command line argparse cannot read."""
+
+    exit_code = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line and exit code 2, like every other."""
+
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(f"{self.prog}: {message}")
+
+
+# Options that take a number: a negative value after them is a value, not an option.
+_NUMERIC_OPTIONS = {"--dt", "--steps", "--seed", "--kn-tolerance", "--delete-every"}
+
+
+def _join_negative_numbers(argv: list[str]) -> list[str]:
+    """``--dt -1e-4`` -> ``--dt=-1e-4``: argparse would take ``-1e-4`` for an option."""
+    out: list[str] = []
+    tokens = iter(argv)
+    for token in tokens:
+        if token in _NUMERIC_OPTIONS:
+            value = next(tokens, None)
+            if value is None:
+                out.append(token)
+                break
+            out.append(f"{token}={value}")
+        else:
+            out.append(token)
+    return out
 
 
 def _add_set_option(parser: argparse.ArgumentParser) -> None:
@@ -31,12 +66,12 @@ def _add_set_option(parser: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="granflow", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="granflow", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"granflow {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run a scene and write DIR/summary.json")
-    run.add_argument("scene", nargs="?", default="fig1", help="built-in name or TOML path")
+    run.add_argument("scene", nargs="?", help="built-in name or TOML path (default fig1)")
     run.add_argument("--steps", type=int, help="number of steps (scene.steps)")
     run.add_argument("--dt", type=float, help="time step (scene.dt)")
     run.add_argument("--seed", type=int, help="random seed (scene.seed)")
@@ -49,13 +84,17 @@ def _parser() -> argparse.ArgumentParser:
         help="remove a scene key or table, e.g. forces.cundall",
     )
     run.add_argument("--out", type=Path, help="output folder (default runs/SCENE)")
+    run.add_argument(
+        "--force", action="store_true", help="replace the files of an earlier run in --out"
+    )
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument(
         "--resume",
         type=Path,
         metavar="RUN.mcap",
         help="continue from the last checkpoint of a record, into a new folder "
-        "(--out; default: the record's folder name + '-resumed')",
+        "(--out; default: the record's folder name + '-resumed'); --steps, --out and "
+        "observers.* keys may be given, nothing that changes the physics",
     )
     run.add_argument(
         "--no-record",
@@ -75,7 +114,10 @@ def _parser() -> argparse.ArgumentParser:
 
     rerun = sub.add_parser("rerun", help="convert a run.mcap into a Rerun recording")
     rerun.add_argument("record", type=Path, metavar="RUN.mcap")
-    rerun.add_argument("--out", type=Path, help="the .rrd to write (default: RUN.rrd beside it)")
+    rerun.add_argument(
+        "--out", type=Path, help="the .rrd to write (default: RUN-converted.rrd beside it)"
+    )
+    rerun.add_argument("--force", action="store_true", help="replace an existing --out")
     rerun.add_argument("--color-by", choices=["speed", "density"], default="speed")
 
     view = sub.add_parser("view", help="open a run (folder, .rrd or .mcap) in the Rerun viewer")
@@ -85,14 +127,13 @@ def _parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--out",
         type=Path,
-        default=Path("docs/results"),
-        help="where the table and figures go (default docs/results)",
+        help="where the table and figures go (default docs/results; with --quick "
+        "runs/reproduce-quick/results, never docs/results)",
     )
     reproduce.add_argument(
         "--runs",
         type=Path,
-        default=Path("runs/reproduce"),
-        help="where each run's own files go (default runs/reproduce)",
+        help="where each run's own files go (default runs/reproduce, or runs/reproduce-quick)",
     )
     reproduce.add_argument("--jobs", type=int, help="runs at a time (default: the cores)")
     reproduce.add_argument(
@@ -128,13 +169,13 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _load(args: argparse.Namespace) -> Scene:
+def _load(args: argparse.Namespace, name: str) -> Scene:
     overrides = list(args.overrides)
     for flag, key in (("steps", "scene.steps"), ("dt", "scene.dt"), ("seed", "scene.seed")):
         value = getattr(args, flag)
         if value is not None:
             overrides.append(f"{key}={value!r}")
-    return Scene.load(args.scene, overrides, args.unset)
+    return Scene.load(name, overrides, args.unset)
 
 
 RECORDERS = ("mcap", "rerun")  # observers a CLI run adds unless told not to
@@ -147,7 +188,8 @@ def _with_recorders(scene: Scene) -> Scene:
 
 
 def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
-    """A simulation continuing the record ``args.resume``, its output folder and steps."""
+    """A simulation continuing the record ``args.resume``, its output folder and steps.
+    What the command line gives besides may change the observers and the steps only."""
     from .record.mcap_io import read_record, resume_from_record
 
     record_path = Path(args.resume)
@@ -162,7 +204,23 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
         blob = resume_from_record(record_path)
     except (ValueError, LookupError) as exc:
         raise SceneError("--resume", str(record_path), str(exc)) from None
-    sim = Simulation.from_checkpoint(blob, output_dir=args.out)
+    recorded = Scene(record.info.scene)
+    if args.scene is not None and args.scene != recorded.name:
+        raise SceneError(
+            args.scene, str(record_path), f"the record is a run of scene {recorded.name!r}"
+        )
+    for flag in ("dt", "seed"):
+        if getattr(args, flag) is not None:
+            raise SceneError("--resume", f"--{flag}", "cannot change the physics of a recorded run")
+    scene = None
+    if args.overrides or args.unset:
+        data = recorded.data
+        for assignment in args.overrides:
+            apply_override(data, *parse_override(assignment))
+        for key in args.unset:
+            remove_key(data, key)
+        scene = Scene(data)
+    sim = Simulation.from_checkpoint(blob, output_dir=args.out, scene=scene)
     steps = args.steps if args.steps is not None else sim.scene.steps - sim.step
     if steps <= 0:
         raise SceneError(
@@ -175,33 +233,35 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    if args.resume is not None:
-        sim, out, steps = _resumed(args)
-        scene = sim.scene
-    else:
-        scene = _load(args)
-        if not args.no_record:
-            scene = _with_recorders(scene)
-        out = args.out if args.out is not None else Path("runs") / scene.name
-        sim, steps = None, scene.steps
-    progress = [Progress(steps)] if not args.quiet and sys.stderr.isatty() else []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        if sim is None:
-            sim = Simulation(scene, observers=progress, output_dir=out)
+        if args.resume is not None:
+            sim, out, steps = _resumed(args)
         else:
-            sim.observers.extend(progress)
-        sim.start()
+            scene = _load(args, args.scene or "fig1")
+            if not args.no_record:
+                scene = _with_recorders(scene)
+            out = args.out if args.out is not None else Path("runs") / scene.name
+            placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
+            sim = Simulation(scene, output_dir=out, placing=placing)
+            steps = scene.steps
+        stale = stale_run_files(out, args.force)
+        sim.check_preflight()
     for warning in caught:
         print(f"granflow: warning: {warning.message}", file=sys.stderr)
+    remove(stale)  # the new run is about to start: nothing of the old one stays beside it
     out.mkdir(parents=True, exist_ok=True)
+    if not args.quiet and sys.stderr.isatty():
+        sim.observers.append(Progress(steps))
+    sim.start()
     sim.run(steps)
     summary = sim.finish()
     write_json(out / "summary.json", summary)
     print(
-        f"{scene.name}: {summary['steps']} steps, {summary['particles_remaining']} particles "
-        f"left, {summary['particles_discharged']} discharged, {summary['wall_time_s']:.1f} s "
-        f"({summary['particle_steps_per_s']:.3g} particle-steps/s) -> {out / 'summary.json'}"
+        f"{sim.scene.name}: {summary['steps']} steps, {summary['particles_remaining']} "
+        f"particles left, {summary['particles_discharged']} discharged, "
+        f"{summary['wall_time_s']:.1f} s ({summary['particle_steps_per_s']:.3g} "
+        f"particle-steps/s) -> {out / 'summary.json'}"
     )
     return 0
 
@@ -243,6 +303,8 @@ def _read(path: Path):  # noqa: ANN202 - a RunRecord
 def _analyze(args: argparse.Namespace) -> int:
     from .analysis.report import analyze, write
 
+    out = args.out if args.out is not None else Path(args.record).parent / "analysis"
+    check_writable_folder(out)
     record = _read(args.record)
     if not record.complete:
         print(
@@ -250,7 +312,6 @@ def _analyze(args: argparse.Namespace) -> int:
             "analysing what was recovered",
             file=sys.stderr,
         )
-    out = args.out if args.out is not None else Path(args.record).parent / "analysis"
     for path in write(analyze(record), out):
         print(f"wrote {path}")
     return 0
@@ -259,8 +320,10 @@ def _analyze(args: argparse.Namespace) -> int:
 def _rerun(args: argparse.Namespace) -> int:
     from .record.rerun_convert import convert_record
 
-    record = _read(args.record)
-    out = args.out if args.out is not None else Path(args.record).with_suffix(".rrd")
+    source = Path(args.record)
+    out = args.out if args.out is not None else source.with_name(f"{source.stem}-converted.rrd")
+    check_new_file(out, args.force)
+    record = _read(source)
     print(f"wrote {convert_record(record, out, color_by=args.color_by)}")
     return 0
 
@@ -289,12 +352,19 @@ def _reproduce(args: argparse.Namespace) -> int:
     for label in args.only or []:
         if label not in known:
             raise SceneError("--only", label, f"unknown run (known: {', '.join(sorted(known))})")
+    default_runs = Path("runs/reproduce-quick" if args.quick else "runs/reproduce")
+    runs_dir = args.runs if args.runs is not None else default_runs
+    out = (
+        args.out
+        if args.out is not None
+        else (runs_dir / "results" if args.quick else Path("docs/results"))
+    )
+    check_writable_folder(out)
+    check_writable_folder(runs_dir, "--runs")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pre-flight notes of the coarse-dt runs
-        runs = run_all(
-            args.runs, quick=args.quick, jobs=args.jobs, only=args.only, reuse=args.reuse
-        )
-    for path in write_report(runs, args.out):
+        runs = run_all(runs_dir, quick=args.quick, jobs=args.jobs, only=args.only, reuse=args.reuse)
+    for path in write_report(runs, out, quick=args.quick):
         print(f"wrote {path}")
     return 0
 
@@ -304,6 +374,7 @@ def _export(args: argparse.Namespace) -> int:
 
     scene = Scene.load(args.scene, args.overrides)
     out = args.out if args.out is not None else Path("lammps") / scene.name
+    check_writable_folder(out)
     sim = Simulation(scene)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the exported run does its own checking
@@ -320,8 +391,8 @@ def _export(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
-    args = _parser().parse_args(argv)
     try:
+        args = _parser().parse_args(_join_negative_numbers(sys.argv[1:] if argv is None else argv))
         if args.command == "run":
             return _run(args)
         if args.command == "scenes":
@@ -342,6 +413,10 @@ def main(argv: list[str] | None = None) -> int:
     except GranflowError as exc:
         print(f"granflow: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:  # a path the system refused: name it, in one line
+        where = exc.filename if exc.filename is not None else "output"
+        print(f"granflow: error: {where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("granflow: interrupted", file=sys.stderr)
         return 130

@@ -34,11 +34,14 @@ class InstabilityError(GranflowError, FloatingPointError):
 
     exit_code = 3
 
-    def __init__(self, step: int, reason: str, suggested_dt: float | None = None) -> None:
+    def __init__(
+        self, step: int, reason: str, suggested_dt: float | None = None, basis: str = ""
+    ) -> None:
         self.step = step
         self.reason = reason
         self.suggested_dt = suggested_dt
-        hint = f"; try dt <= {suggested_dt:.3g}" if suggested_dt else ""
+        why = f" ({basis})" if basis else ""
+        hint = f"; try dt <= {suggested_dt:.3g}{why}" if suggested_dt else ""
         super().__init__(f"unstable at step {step}: {reason}{hint}")
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -105,6 +106,10 @@ def segment_gap(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.abs(left[:, None] - right[None, :]).min())
 
 
+# Random sequential placement of discs jams near 55 % of the area; past half it crawls.
+FILL_LIMIT = 0.5
+
+
 def place_random(
     rng: np.random.Generator,
     diameters: np.ndarray,
@@ -113,12 +118,16 @@ def place_random(
     existing: tuple[np.ndarray, np.ndarray] | None = None,
     max_rounds: int = 200,
     require_all: bool = True,
+    time_limit: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Random sequential placement in rounds inside ``box`` = (x0, x1, y0, y1), overlapping
     neither each other nor the ``existing`` (positions, diameters). Returns the positions
     (complex) and the diameters in the same order, a permutation of ``diameters`` (or of a
     part of it when ``require_all`` is false); otherwise raises ValueError if not all fit
-    within ``max_rounds``."""
+    within ``max_rounds`` rounds or ``time_limit`` seconds. ``progress(placed, total)`` is
+    called after each round."""
+    started = time.perf_counter()
     x0, x1, y0, y1 = box
     remaining = np.asarray(diameters, float)
     placed = np.empty(0, np.complex128)
@@ -152,6 +161,14 @@ def place_random(
         placed = np.concatenate((placed, cand[ok]))
         placed_d = np.concatenate((placed_d, d[ok]))
         remaining = np.concatenate((d[~ok], remaining[len(cand) :]))
+        if progress is not None:
+            progress(len(placed), len(diameters))
+        if time_limit is not None and time.perf_counter() - started > time_limit:
+            if not require_all:
+                break
+            raise ValueError(
+                f"placed only {len(placed)} of {len(diameters)} particles in {time_limit:g} s"
+            )
     if not require_all:
         return placed, placed_d
     raise ValueError(f"placed only {len(placed)} of {len(diameters)} particles without overlap")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from typing import IO, Any
@@ -38,13 +39,38 @@ class Progress(Observer):
         filled = int(width * done / max(self.total, 1))
         bar = "#" * filled + "-" * (width - filled)
         rate = simulation.summary_rate()
-        self.stream.write(
-            f"\r[{bar}] {done}/{self.total} steps  ETA {eta:6.0f} s  "
-            f"{simulation.state.n_alive} particles  {rate:.3g} particle-steps/s "
+        line = (
+            f"[{bar}] {done}/{self.total} steps  ETA {eta:6.0f} s  "
+            f"{simulation.state.n_alive} particles  {rate:.3g} particle-steps/s"
         )
+        self.stream.write(f"\r{fit_to_terminal(line, stream=self.stream)}")
         self.stream.flush()
 
     def end(self, simulation: Simulation, summary: dict[str, Any]) -> None:
         self.observe(simulation, force=True)
         self.stream.write("\n")
+        self.stream.flush()
+
+
+def fit_to_terminal(line: str, columns: int | None = None, stream: IO[str] | None = None) -> str:
+    """``line`` cut to the width of the terminal (of ``stream``, when it is one), so that
+    a redrawn line never wraps; a stream that is no terminal gets the whole line."""
+    if columns is None:
+        if stream is not None and not stream.isatty():
+            return line
+        columns = shutil.get_terminal_size().columns
+    width = columns - 1
+    return line if len(line) <= width else line[: max(width - 1, 0)] + "…"
+
+
+class PlacementProgress:
+    """A line 'placing particles: k of n' while a scene places many particles."""
+
+    def __init__(self, stream: IO[str] | None = None) -> None:
+        self.stream = stream or sys.stderr
+
+    def __call__(self, placed: int, total: int) -> None:
+        done = placed >= total
+        line = fit_to_terminal(f"placing particles: {placed} of {total}", stream=self.stream)
+        self.stream.write(f"\r{line}" + ("\n" if done else ""))
         self.stream.flush()

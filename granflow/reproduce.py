@@ -273,18 +273,26 @@ def claims(runs: dict[str, RunResult]) -> list[dict[str, str]]:
     return rows
 
 
-def write_report(runs: dict[str, RunResult], out_dir: Path) -> list[Path]:
-    """``results.md``, ``results.json`` and the comparison figures in ``out_dir``."""
+def write_report(runs: dict[str, RunResult], out_dir: Path, quick: bool = False) -> list[Path]:
+    """``results.md``, ``results.json`` and the comparison figures in ``out_dir``; both
+    files say which mode (full or quick) produced them."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = claims(runs)
-    lines = ["| claim | granflow measured | runs | figure |", "| --- | --- | --- | --- |"]
+    mode = "quick" if quick else "full"
+    lines = [
+        f"Mode: **{mode}**"
+        + (" (3,000 steps a run: checks the pipeline, not the physics)" if quick else ""),
+        "",
+        "| claim | granflow measured | runs | figure |",
+        "| --- | --- | --- | --- |",
+    ]
     lines += [
         f"| {r['claim']} | {r['measured']} | {r['runs']} | ![]({r['figure']}) |" for r in rows
     ]
     table = out_dir / "results.md"
     table.write_text("\n".join(lines) + "\n")
-    numbers = {
+    numbers = {"mode": mode} | {
         label: {"summary": run.summary, "analysis": run.results} for label, run in runs.items()
     }
     write_json(out_dir / "results.json", _jsonable(numbers))

@@ -14,6 +14,7 @@ import math
 import time
 import warnings
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,7 @@ from . import __version__, checkpoint, events
 from .contacts import ContactBatch, LineContacts, PairContacts
 from .errors import InstabilityError, SceneError
 from .events import Event
-from .geometry import Hopper, outlet_gap, place_random, segment_gap
+from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_random, segment_gap
 from .interfaces import PHASES, ForceLaw, Integrator, Observer, Segment, Source, WallSet
 from .plugins import PluginManager, default_manager
 from .scene import Scene
@@ -32,7 +33,26 @@ from .stability import Preflight, estimate
 from .state import ParticleState
 from .triggers import Periodic
 
+PLACEMENT_TIME_LIMIT = 300.0  # seconds: a scene that places slower is refused, not waited on
 _PARK_Y = -1.0e9  # discharged particles wait here, out of reach, until the next rebuild
+
+
+def _physics_changes(recorded: Scene, scene: Scene) -> list[str]:
+    """Dotted keys in which ``scene`` differs from ``recorded`` outside observers and steps."""
+
+    def flat(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in data.items():
+            if isinstance(value, dict):
+                out.update(flat(value, f"{prefix}{key}."))
+            else:
+                out[f"{prefix}{key}"] = value
+        return out
+
+    free = ("observers.", "scene.steps")
+    a, b = flat(recorded.data), flat(scene.data)
+    keys = sorted(set(a) | set(b))
+    return [k for k in keys if not k.startswith(free) and a.get(k) != b.get(k)]
 
 
 def _ids(ids: np.ndarray | None) -> np.ndarray:
@@ -48,8 +68,10 @@ class Simulation:
         plugins: PluginManager | None = None,
         observers: list[Observer] | None = None,
         output_dir: Path | None = None,
+        placing: Callable[[int, int], None] | None = None,
     ) -> None:
         self.scene = scene
+        self._placing = placing
         self.output_dir = None if output_dir is None else Path(output_dir)
         self.plugins = plugins or default_manager()
         self.rng = np.random.default_rng(scene.seed)
@@ -61,6 +83,7 @@ class Simulation:
         self._next_event_id = 0
         self.log_digest = hashlib.sha256().hexdigest()  # chained over insertions, discharges
         self._started = False
+        self._preflight_checked = False
         self._finished: dict[str, Any] | None = None
         self._resumed = False
         self._wall_time = 0.0
@@ -211,8 +234,30 @@ class Simulation:
             existing = (self.walls.disc_pos, self.walls.disc_diam)
         else:
             existing = None
+        x0, x1, y0, y1 = box
+        if inside is not None:  # the wedge inside the wall discs
+            room = hopper.area(y0, y1, float(self.walls.disc_diam.max(initial=0.0)))
+        else:
+            room = (x1 - x0) * (y1 - y0)
+        needed = float(np.sum(0.25 * math.pi * diam**2))
+        if needed > FILL_LIMIT * room:
+            raise SceneError(
+                "particles.count",
+                len(diam),
+                f"cannot fit: their area {needed:.4g} is {100 * needed / max(room, 1e-300):.0f} "
+                f"% of the {room:.4g} they may fill, and random placement fills at most "
+                f"{100 * FILL_LIMIT:.0f} %",
+            )
         try:
-            return place_random(self.rng, diam, box, inside, existing)
+            return place_random(
+                self.rng,
+                diam,
+                box,
+                inside,
+                existing,
+                time_limit=PLACEMENT_TIME_LIMIT,
+                progress=self._placing,
+            )
         except ValueError as exc:
             raise SceneError("particles.count", len(diam), f"do not fit: {exc}") from None
 
@@ -342,17 +387,25 @@ class Simulation:
         """Simulated time in the scene's units (step * dt)."""
         return self.step * self.dt
 
+    def check_preflight(self) -> None:
+        """Refuse (InstabilityError) or warn as ``stability.preflight`` says, before anything
+        runs or is written."""
+        if self._preflight_checked:
+            return
+        self._preflight_checked = True
+        pf = self.preflight
+        mode = self.scene.table("stability")["preflight"]
+        if pf.fatal and mode == "refuse":
+            raise InstabilityError(0, pf.fatal, pf.suggested_dt, pf.suggested_basis)
+        if mode != "off":
+            for message in pf.warnings + ([pf.fatal] if pf.fatal else []):
+                warnings.warn(message, RuntimeWarning, stacklevel=2)
+
     def start(self) -> None:
         """Pre-flight check, forces at t = 0, and the run-started notifications."""
         if self._started:
             return
-        pf = self.preflight
-        mode = self.scene.table("stability")["preflight"]
-        if pf.fatal and mode == "refuse":
-            raise InstabilityError(0, pf.fatal, pf.suggested_dt)
-        if mode != "off":
-            for message in pf.warnings + ([pf.fatal] if pf.fatal else []):
-                warnings.warn(message, RuntimeWarning, stacklevel=2)
+        self.check_preflight()
         self._started = True
         if not self._resumed:  # a restored run already has its lists and forces
             self._rebuild()
@@ -449,15 +502,22 @@ class Simulation:
         self.max_overlap = max(self.max_overlap, self._window_overlap)
         window, self._window_overlap = self._window_overlap, 0.0
         s = self.state
-        suggestion = self.preflight.suggested_dt or 0.5 * self.dt
+        pf = self.preflight
+        if pf.suggested_dt is not None and pf.suggested_dt < self.dt:
+            suggestion, basis = pf.suggested_dt, pf.suggested_basis
+        else:  # the estimate did not foresee this: it is no guide below the present dt
+            suggestion, basis = 0.5 * self.dt, "half the present dt"
         if not (np.isfinite(s.pos).all() and np.isfinite(s.vel).all()):
-            raise InstabilityError(self.step, "non-finite positions or velocities", suggestion)
+            raise InstabilityError(
+                self.step, "non-finite positions or velocities", suggestion, basis
+            )
         if window > self._max_overlap_allowed:
             raise InstabilityError(
                 self.step,
                 f"overlap reached {window / self.mean_diameter:.3g} of a diameter "
                 f"(limit {self._max_overlap_allowed / self.mean_diameter:.3g})",
                 suggestion,
+                basis,
             )
         speed = float(np.abs(s.vel[s.alive]).max(initial=0.0))
         if speed > self._speed_limit:
@@ -465,6 +525,7 @@ class Simulation:
                 self.step,
                 f"runaway energy: speed {speed:.3g} exceeds {self._speed_limit:.3g}",
                 suggestion,
+                basis,
             )
 
     # -- checkpoints -------------------------------------------------------------------------
@@ -479,10 +540,22 @@ class Simulation:
         plugins: PluginManager | None = None,
         observers: list[Observer] | None = None,
         output_dir: Path | None = None,
+        scene: Scene | None = None,
     ) -> Simulation:
-        """A simulation continuing from ``blob`` (its scene comes from the checkpoint)."""
+        """A simulation continuing from ``blob``, with the checkpoint's scene or with
+        ``scene``, which may differ from it only in its observers and its step count."""
         meta, arrays = checkpoint.read(blob)
-        sim = cls(Scene(meta["scene"]), plugins, observers, output_dir)
+        recorded = Scene(meta["scene"])
+        if scene is not None:
+            changed = _physics_changes(recorded, scene)
+            if changed:
+                raise SceneError(
+                    "--resume",
+                    changed[0],
+                    "cannot change the physics of a recorded run "
+                    "(only observers, steps and the output folder may change)",
+                )
+        sim = cls(scene or recorded, plugins, observers, output_dir)
         checkpoint.restore(sim, meta, arrays)
         return sim
 

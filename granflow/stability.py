@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from .interfaces import ForceLaw, Integrator
 
 MIN_STEPS_PER_COLLISION = 10.0
-SUGGESTED_STEPS_PER_COLLISION = 50.0
+LIMIT_MARGIN = 0.8  # the suggested dt stays 20 % below the estimated stable limit
 # A particle in a dense packing feels the dashpots of six contacts, each with m_eff = m / 2
 # (equal neighbours): its damping rate is three times one law's rate.
 DENSE_DAMPING_FACTOR = 3.0
@@ -30,6 +30,7 @@ class Preflight:
     steps_per_collision: float | None = None
     dt_limit: float | None = None
     suggested_dt: float | None = None
+    suggested_basis: str = ""
     warnings: list[str] = field(default_factory=list)
     fatal: str | None = None
 
@@ -45,6 +46,17 @@ def estimate(
     limit ``stability_limit / omega`` and the damping limit ``damping_limit / (3 gamma)``
     of the integrator, whichever is smaller."""
     report = Preflight(speed=speed, m_eff=m_eff)
+    for law in laws:
+        overrides = (
+            type(law).collision_scales is not ForceLaw.collision_scales
+            or type(law).damping_rate is not ForceLaw.damping_rate
+        )
+        if not overrides:
+            report.warnings.append(
+                f"the pre-flight cannot see {type(law).__name__}: it defines neither "
+                "collision_scales nor damping_rate, so its stiffness and damping are not "
+                "in the stable-dt estimate"
+            )
     scales = [s for law in laws if (s := law.collision_scales(m_eff, speed)) is not None]
     limits: list[float] = []
     if scales:
@@ -52,7 +64,6 @@ def estimate(
         stiffness = sum(s[1] for s in scales)
         report.collision_time = t_c
         report.steps_per_collision = t_c / dt
-        report.suggested_dt = t_c / SUGGESTED_STEPS_PER_COLLISION
         omega = math.sqrt(stiffness / m_eff)
         limits.append(integrator.stability_limit / omega)
     rate = DENSE_DAMPING_FACTOR * max((law.damping_rate() for law in laws), default=0.0)
@@ -60,9 +71,19 @@ def estimate(
         limits.append(integrator.damping_limit / rate)
     if limits:
         report.dt_limit = min(limits)
-        if report.suggested_dt is None:
-            report.suggested_dt = 0.1 * report.dt_limit
-        report.suggested_dt = min(report.suggested_dt, 0.5 * report.dt_limit)
+        report.suggested_dt = LIMIT_MARGIN * report.dt_limit
+        report.suggested_basis = (
+            f"the estimated stable limit {report.dt_limit:.3g} less a "
+            f"{100 * (1 - LIMIT_MARGIN):.0f} % margin"
+        )
+        if report.collision_time is not None:
+            resolved = report.collision_time / MIN_STEPS_PER_COLLISION
+            if resolved < report.suggested_dt:
+                report.suggested_dt = resolved
+                report.suggested_basis = (
+                    f"{MIN_STEPS_PER_COLLISION:.0f} steps per collision at impact speed "
+                    f"{speed:.3g}, within {report.suggested_basis}"
+                )
     if report.dt_limit is not None and dt > report.dt_limit:
         report.fatal = (
             f"dt = {dt:.3g} exceeds the estimated stable limit {report.dt_limit:.3g} "
@@ -73,6 +94,6 @@ def estimate(
             report.warnings.append(
                 f"only {report.steps_per_collision:.1f} steps per collision at impact speed "
                 f"{speed:.3g} (want >= {MIN_STEPS_PER_COLLISION:.0f}); "
-                f"suggested dt <= {report.suggested_dt:.3g}"
+                f"suggested dt <= {report.suggested_dt:.3g} ({report.suggested_basis})"
             )
     return report

@@ -68,13 +68,15 @@ def test_a_folder_of_another_run_is_refused_unless_forced(
     assert json.loads((out / "summary.json").read_text())["seed"] == 5
 
 
-def test_force_never_clears_a_folder_that_is_not_a_run(
+def test_force_clears_only_a_runs_own_files(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     (tmp_path / "thesis.tex").write_text("years of work")
-    assert main(["run", *TINY, "--no-record", "--out", str(tmp_path), "--force"]) == 2
-    _one_error_line(capsys, str(tmp_path))
+    for seed in ("1", "2"):
+        args = ["run", *TINY, "--seed", seed, "--out", str(tmp_path), "--force"]
+        assert main(args) == 0
     assert (tmp_path / "thesis.tex").read_text() == "years of work"
+    assert json.loads((tmp_path / "summary.json").read_text())["seed"] == 2
 
 
 def test_rerun_writes_beside_the_live_recording(
@@ -115,14 +117,49 @@ def test_resume_refuses_a_physics_change(
 def test_the_suggested_dt_is_below_the_limit_and_says_why(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert main(["run", *TINY, "--no-record", "--dt", "1e-3", "--out", str(tmp_path / "r")]) == 3
-    line = _one_error_line(capsys, "try dt <=")
+    """The suggestion is the largest dt that keeps 10 steps per collision and a 20 % margin
+    below the limit; the message says both (before, it was t_c / 50, 13 times below)."""
+    assert main(["run", *TINY, "--no-record", "--dt", "2e-3", "--out", str(tmp_path / "r")]) == 3
+    line = _one_error_line(capsys, "try dt <=", "steps per collision at impact speed", "margin")
     suggested = float(line.split("try dt <=")[1].split()[0])
     limit = float(line.split("stable limit")[1].split()[0])
-    assert 0.5 * limit <= suggested < limit
-    assert "margin" in line
+    assert 0.3 * limit <= suggested <= 0.8 * limit
 
 
 def test_an_impossible_fill_is_refused_at_once(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["run", "fig1", "--set", "particles.count=100000", "--no-record"]) == 2
     _one_error_line(capsys, "particles.count = 100000", "area")
+
+
+def test_reproduce_quick_never_writes_docs_results(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["reproduce", "--quick", "--only", "fig1", "--jobs", "1"]) == 0
+    assert not (tmp_path / "docs").exists()
+    results = tmp_path / "runs" / "reproduce-quick" / "results"
+    assert json.loads((results / "results.json").read_text())["mode"] == "quick"
+    assert (results / "results.md").read_text().startswith("Mode: **quick**")
+
+
+def test_a_law_the_preflight_cannot_see_is_warned_about() -> None:
+    import warnings
+
+    import granflow
+
+    class Glue(granflow.ForceLaw):
+        def add_forces(self, contacts: granflow.ContactBatch) -> None:
+            contacts.fn -= contacts.touch
+
+    class GluePlugin:
+        @granflow.hookimpl
+        def granflow_force_laws(self) -> dict:
+            return {"glue": Glue}
+
+    plugins = granflow.PluginManager()
+    plugins.register(GluePlugin())
+    scene = granflow.load_scene("two_discs", ["forces.glue={}"])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        granflow.Simulation(scene, plugins=plugins).start()
+    assert any("cannot see Glue" in str(w.message) for w in caught)

@@ -130,3 +130,8 @@ class Cundall(ForceLaw):
         # this gives back the same length (to rounding)
         np.divide(others - total, self.k_s, out=spring)
         c.ft = total
+
+    def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
+        """The spring's own period and stiffness: a tangential oscillation an explicit
+        scheme must resolve too (far slower than the normal contact's at the paper's k_s)."""
+        return np.pi * np.sqrt(m_eff / self.k_s), self.k_s
