@@ -33,14 +33,38 @@ PLUGIN_SOURCE = textwrap.dedent(
 )
 
 
-def install_fake_distribution(root: Path, module: str, source: str) -> None:
-    """A module plus a .dist-info that declares it in the ``granflow`` entry-point group,
-    as ``pip install`` of a user's plugin package would leave them."""
+CLASS_SOURCE = textwrap.dedent(
+    '''
+    import granflow
+
+    class Stiction(granflow.ForceLaw):
+        """Adds a constant tangential drag while touching (test plugin)."""
+        phase = "tangential"
+
+        def __init__(self, f0: float = 1.0) -> None:
+            self.f0 = f0
+
+        def add_forces(self, contacts):
+            contacts.ft -= self.f0 * contacts.touch
+
+    class StictionPlugin:
+        @granflow.hookimpl
+        def granflow_force_laws(self):
+            return {"stiction": Stiction}
+
+    INSTANCE = StictionPlugin()
+    '''
+)
+
+
+def install_fake_distribution(root: Path, module: str, source: str, value: str = "") -> None:
+    """A module plus a .dist-info that declares ``value`` (the module by default) in the
+    ``granflow`` entry-point group, as ``pip install`` of a user's plugin package would."""
     (root / f"{module}.py").write_text(source)
     info = root / f"{module}-0.1.dist-info"
     info.mkdir()
     (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {module}\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text(f"[granflow]\n{module} = {module}\n")
+    (info / "entry_points.txt").write_text(f"[granflow]\n{module} = {value or module}\n")
 
 
 def test_builtins_come_through_the_entry_point() -> None:
@@ -116,3 +140,62 @@ def test_run_level_hooks_are_called() -> None:
     sim.run(10)
     sim.finish()
     assert seen == ["started", "run_started", "run_ended", "ended:10"]
+
+
+@pytest.mark.parametrize("attr", ["StictionPlugin", "INSTANCE"])
+def test_an_entry_point_may_name_a_plugin_class_or_instance(
+    attr: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    install_fake_distribution(tmp_path, "gf_stiction_cls", CLASS_SOURCE, f"gf_stiction_cls:{attr}")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    assert manager.broken == {}
+    assert "stiction" in manager.registry("force_law")
+
+
+def test_a_module_without_hooks_is_reported_with_the_class_it_holds(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    install_fake_distribution(tmp_path, "gf_stiction_mod", CLASS_SOURCE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    assert "stiction" not in manager.registry("force_law")
+    (message,) = manager.broken.values()
+    assert "no granflow hook" in message
+    assert "gf_stiction_mod:StictionPlugin" in message
+    assert "hertz" in manager.registry("force_law")
+
+
+def test_a_plugin_that_fails_to_import_is_kept_apart(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    install_fake_distribution(tmp_path, "gf_broken", "import not_a_module_anywhere\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    assert manager.broken == {
+        "gf_broken = gf_broken": "ModuleNotFoundError: No module named 'not_a_module_anywhere'"
+    }
+    sim = granflow.Simulation(granflow.load_scene("two_discs"), plugins=manager)
+    sim.run(10)
+    with pytest.raises(granflow.SceneError, match="gf_broken = gf_broken"):
+        granflow.Simulation(
+            granflow.load_scene("two_discs", ["forces.stiction.f0=1"]), plugins=manager
+        )
+
+
+def test_a_failed_registration_leaves_the_manager_usable() -> None:
+    class Typo:
+        @granflow.hookimpl
+        def granflow_force_lawz(self) -> dict:
+            return {}
+
+    class Fine:
+        @granflow.hookimpl
+        def granflow_force_laws(self) -> dict:
+            return {"fine": object}
+
+    manager = PluginManager()
+    with pytest.raises(PluginError):
+        manager.register(Typo())
+    manager.register(Fine())
+    assert "fine" in manager.registry("force_law")
