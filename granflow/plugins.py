@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import inspect
 from functools import cache
+from importlib.metadata import entry_points
 from typing import Any
 
 import pluggy
 
 from . import hookspec
-from .errors import PluginError, SceneError
+from .errors import GranflowError, PluginError, SceneError
 
 ENTRY_POINT_GROUP = "granflow"
 
@@ -23,32 +24,46 @@ KINDS = {
 
 
 class PluginManager:
-    """A pluggy manager with granflow's hookspecs and merged provider registries."""
+    """A pluggy manager with granflow's hookspecs and merged provider registries.
+
+    ``broken`` holds, by entry point (``"name = value"``), the one-line error of every
+    plugin that could not be loaded; the others work without it.
+    """
 
     def __init__(self, load_entry_points: bool = True) -> None:
         self.pm = pluggy.PluginManager(hookspec.PROJECT)
         self.pm.add_hookspecs(hookspec)
+        self.broken: dict[str, str] = {}
         if load_entry_points:
-            self.pm.load_setuptools_entrypoints(ENTRY_POINT_GROUP)
-        self._check()
+            self._load_entry_points()
 
-    def _check(self) -> None:
-        try:
-            self.pm.check_pending()
-        except pluggy.PluginValidationError as exc:
-            raise PluginError(f"plugin hook not in granflow's hookspecs: {exc}") from exc
+    def _load_entry_points(self) -> None:
+        """Register what each entry point of the group names; keep the failures apart."""
+        for entry in entry_points(group=ENTRY_POINT_GROUP):
+            try:
+                self.register(_plugin_of(entry.load()), name=entry.name)
+            except Exception as exc:  # a plugin's import may raise anything
+                self.broken[f"{entry.name} = {entry.value}"] = _one_line(exc)
 
     @property
     def hook(self) -> Any:
         return self.pm.hook
 
     def register(self, plugin: object, name: str | None = None) -> None:
-        """Register a module or object holding ``@hookimpl`` functions."""
+        """Register a module or object holding ``@hookimpl`` functions; one that pluggy
+        refuses, or that holds no hook at all, is refused and leaves nothing behind."""
         try:
             self.pm.register(plugin, name=name)
-        except ValueError as exc:
-            raise PluginError(str(exc)) from exc
-        self._check()
+        except (ValueError, pluggy.PluginValidationError) as exc:
+            raise PluginError(_one_line(exc)) from exc
+        try:
+            self.pm.check_pending()
+        except pluggy.PluginValidationError as exc:
+            self.pm.unregister(plugin)
+            raise PluginError(f"plugin hook not in granflow's hookspecs: {exc}") from exc
+        if not self.pm.get_hookcallers(plugin):
+            self.pm.unregister(plugin)
+            raise PluginError(f"{name or plugin!r} provides no granflow hook{_hint(plugin)}")
 
     def registry(self, kind: str) -> dict[str, type]:
         """Every class of one kind ('force_law', ...) by name, over all plugins."""
@@ -86,6 +101,34 @@ class PluginManager:
             return cls(**params)
         except SceneError as exc:
             raise SceneError(f"{field}.{exc.field}", exc.value, exc.reason) from None
+
+
+def _plugin_of(target: object) -> object:
+    """What an entry point names, as registered: a class is instantiated once, a module or
+    an instance is registered as it is."""
+    return target() if inspect.isclass(target) else target
+
+
+def _hint(plugin: object) -> str:
+    """For a module without hooks: the plugin classes it defines, as an entry point names them."""
+    if not inspect.ismodule(plugin):
+        return ""
+    classes = [
+        f"{plugin.__name__}:{name}"
+        for name, cls in vars(plugin).items()
+        if inspect.isclass(cls)
+        and cls.__module__ == plugin.__name__
+        and any(hasattr(getattr(cls, attr), f"{hookspec.PROJECT}_impl") for attr in dir(cls))
+    ]
+    return (
+        f"; to register a plugin class it defines, name it: {', '.join(classes)}" if classes else ""
+    )
+
+
+def _one_line(exc: BaseException) -> str:
+    """An error as one line, with its type unless granflow raised it on purpose."""
+    text = str(exc) if isinstance(exc, GranflowError) else f"{type(exc).__name__}: {exc}"
+    return " ".join(text.split())
 
 
 @cache
