@@ -80,12 +80,19 @@ class PluginManager:
                 merged[name], owners[name] = cls, impl.plugin_name
         return merged
 
+    def _broken_note(self) -> str:
+        """For an unknown name: the plugins that could not be loaded and might provide it."""
+        if not self.broken:
+            return ""
+        return "; not loaded: " + "; ".join(f"{k} ({v})" for k, v in self.broken.items())
+
     def create(self, kind: str, name: str, params: dict[str, Any], field: str) -> Any:
         """Instantiate plugin ``name`` with the scene's parameters, naming bad fields."""
         available = self.registry(kind)
         if name not in available:
             known = ", ".join(sorted(available)) or "none"
-            raise SceneError(field, name, f"unknown {kind.replace('_', ' ')} (known: {known})")
+            reason = f"unknown {kind.replace('_', ' ')} (known: {known}){self._broken_note()}"
+            raise SceneError(field, name, reason)
         cls = available[name]
         signature = inspect.signature(cls)
         accepts_any = any(p.kind is p.VAR_KEYWORD for p in signature.parameters.values())
