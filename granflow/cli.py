@@ -13,7 +13,7 @@ from pathlib import Path
 from . import __version__
 from .errors import GranflowError, SceneError
 from .io import write_json
-from .plugins import KINDS, default_manager
+from .plugins import KINDS, PluginManager, default_manager
 from .progress import Progress
 from .scene import Scene, builtin_scene_names
 from .simulation import Simulation
@@ -137,13 +137,14 @@ def _load(args: argparse.Namespace) -> Scene:
     return Scene.load(args.scene, overrides, args.unset)
 
 
-RECORDERS = ("mcap", "rerun")  # observers a CLI run adds unless told not to
-
-
 def _with_recorders(scene: Scene) -> Scene:
-    """The scene with [observers.mcap] and [observers.rerun] (defaults) where absent."""
-    tables = {f"observers.{name}": {} for name in RECORDERS if name not in scene.table("observers")}
-    return scene.with_overrides(**tables) if tables else scene
+    """The scene with an observer table (defaults) for every recorder that the plugins
+    provide and that can be imported, where the scene has none."""
+    manager = default_manager()
+    recorders = manager.registry("recorder").loadable()
+    _warn_broken(manager)
+    absent = [name for name in recorders if name not in scene.table("observers")]
+    return scene.with_overrides(**{f"observers.{name}": {} for name in absent}) if absent else scene
 
 
 def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
@@ -216,9 +217,16 @@ def _scenes() -> int:
 def _plugins() -> int:
     manager = default_manager()
     for kind in KINDS:
-        names = ", ".join(sorted(manager.registry(kind)))
+        names = ", ".join(sorted(manager.registry(kind).loadable()))
         print(f"{kind:12s} {names}")
+    _warn_broken(manager)
     return 0
+
+
+def _warn_broken(manager: PluginManager) -> None:
+    """One warning line on stderr for each plugin that could not be loaded."""
+    for entry, error in manager.broken.items():
+        print(f"granflow: warning: plugin {entry}: {error}", file=sys.stderr)
 
 
 def _plot(args: argparse.Namespace) -> int:

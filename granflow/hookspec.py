@@ -1,6 +1,7 @@
 """The one hookspec module: what plugins provide, and the run-level notifications.
 
-Provider hooks return ``{name: class}``; the plugin manager merges them and refuses a name
+Provider hooks return ``{name: class}``, or ``{name: "module:Class"}`` for a class that is
+imported only when a scene uses it; the plugin manager merges them and refuses a name
 registered twice. Notification hooks are called with whole objects once per run or event,
 never per particle or contact.
 """
@@ -44,6 +45,12 @@ def granflow_sources() -> dict[str, type[Source]]:
 @hookspec
 def granflow_observers() -> dict[str, type[Observer]]:
     """Observers, by the name of ``[observers.NAME]``."""
+
+
+@hookspec
+def granflow_recorders() -> dict[str, type[Observer]]:
+    """Observers that ``granflow run`` adds unless ``--no-record``; each is also provided
+    by ``granflow_observers``, under the same name."""
 
 
 @hookspec

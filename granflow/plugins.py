@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import inspect
+from collections.abc import Iterator, Mapping
 from functools import cache
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any
 
 import pluggy
@@ -20,7 +21,53 @@ KINDS = {
     "integrator": "granflow_integrators",
     "source": "granflow_sources",
     "observer": "granflow_observers",
+    "recorder": "granflow_recorders",
 }
+
+
+class Registry(Mapping[str, type]):
+    """One kind's classes by name. A plugin may provide a ``"module:Class"`` reference
+    instead of a class: it is imported when first looked up, so that a command that never
+    builds the class never pays for its imports, and one that cannot be imported is kept
+    in ``broken`` under its plugin's entry point."""
+
+    def __init__(
+        self,
+        kind: str,
+        entries: dict[str, type | str],
+        owners: dict[str, str],
+        broken: dict[str, str],
+    ) -> None:
+        self.kind, self._entries, self._owners, self._broken = kind, entries, owners, broken
+
+    def __getitem__(self, name: str) -> type:
+        entry = self._entries[name]
+        if isinstance(entry, str):
+            try:
+                entry = self._entries[name] = EntryPoint(name, entry, "").load()
+            except Exception as exc:  # a plugin's import may raise anything
+                owner, problem = self._owners[name], f"{name!r} = {entry}: {_one_line(exc)}"
+                known = self._broken.get(owner)
+                if known is None or problem not in known:
+                    self._broken[owner] = f"{known}; {problem}" if known else problem
+                raise PluginError(f"plugin {owner}: {self.kind} {problem}") from None
+        return entry
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._entries)
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def loadable(self) -> dict[str, type]:
+        """Every class that can be imported; the others are left out, kept in ``broken``."""
+        loaded = {}
+        for name in self:
+            try:
+                loaded[name] = self[name]
+            except PluginError:
+                continue
+        return loaded
 
 
 class PluginManager:
@@ -34,16 +81,18 @@ class PluginManager:
         self.pm = pluggy.PluginManager(hookspec.PROJECT)
         self.pm.add_hookspecs(hookspec)
         self.broken: dict[str, str] = {}
+        self._entry_points: dict[str, str] = {}  # plugin name -> "name = value"
         if load_entry_points:
             self._load_entry_points()
 
     def _load_entry_points(self) -> None:
         """Register what each entry point of the group names; keep the failures apart."""
         for entry in entry_points(group=ENTRY_POINT_GROUP):
+            label = self._entry_points[entry.name] = f"{entry.name} = {entry.value}"
             try:
                 self.register(_plugin_of(entry.load()), name=entry.name)
             except Exception as exc:  # a plugin's import may raise anything
-                self.broken[f"{entry.name} = {entry.value}"] = _one_line(exc)
+                self.broken[label] = _one_line(exc)
 
     @property
     def hook(self) -> Any:
@@ -65,20 +114,23 @@ class PluginManager:
             self.pm.unregister(plugin)
             raise PluginError(f"{name or plugin!r} provides no granflow hook{_hint(plugin)}")
 
-    def registry(self, kind: str) -> dict[str, type]:
+    def registry(self, kind: str) -> Registry:
         """Every class of one kind ('force_law', ...) by name, over all plugins."""
         hook = getattr(self.pm.hook, KINDS[kind])
-        merged: dict[str, type] = {}
+        merged: dict[str, type | str] = {}
         owners: dict[str, str] = {}
         for impl in reversed(hook.get_hookimpls()):
             provided = impl.function() or {}
             for name, cls in provided.items():
-                if name in merged and merged[name] is not cls:
+                if name in merged and merged[name] != cls:
                     raise PluginError(
                         f"{kind} {name!r} is provided by both {owners[name]} and {impl.plugin_name}"
                     )
-                merged[name], owners[name] = cls, impl.plugin_name
-        return merged
+                merged[name], owners[name] = (
+                    cls,
+                    self._entry_points.get(impl.plugin_name, impl.plugin_name),
+                )
+        return Registry(kind, merged, owners, self.broken)
 
     def _broken_note(self) -> str:
         """For an unknown name: the plugins that could not be loaded and might provide it."""

@@ -1,9 +1,10 @@
-"""granflow's built-in plugins, registered through the ``granflow`` entry-point group
-exactly as a user's package registers its own."""
+"""granflow's built-in physics and measurement plugins, registered through the ``granflow``
+entry-point group exactly as a user's package registers its own; the recorders are a plugin
+of their own (``granflow_builtins.recording``)."""
 
 from granflow import hookimpl
 
-from . import forces, integrators, measure, observers, record_mcap, record_rerun, sources, walls
+from . import forces, integrators, measure, observers, sources, walls
 
 
 @hookimpl
@@ -42,6 +43,4 @@ def granflow_observers() -> dict[str, type]:
         "snapshots": observers.Snapshots,
         "density": measure.DensityProbe,
         "clogs": measure.ClogDetector,
-        "mcap": record_mcap.McapRecorder,
-        "rerun": record_rerun.RerunRecorder,
     }
