@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Iterator, Mapping
+from contextlib import suppress
 from functools import cache
 from importlib.metadata import EntryPoint, entry_points
 from typing import Any
@@ -63,10 +64,8 @@ class Registry(Mapping[str, type]):
         """Every class that can be imported; the others are left out, kept in ``broken``."""
         loaded = {}
         for name in self:
-            try:
+            with suppress(PluginError):
                 loaded[name] = self[name]
-            except PluginError:
-                continue
         return loaded
 
 
@@ -120,16 +119,13 @@ class PluginManager:
         merged: dict[str, type | str] = {}
         owners: dict[str, str] = {}
         for impl in reversed(hook.get_hookimpls()):
-            provided = impl.function() or {}
-            for name, cls in provided.items():
+            owner = self._entry_points.get(impl.plugin_name, impl.plugin_name)
+            for name, cls in (impl.function() or {}).items():
                 if name in merged and merged[name] != cls:
                     raise PluginError(
-                        f"{kind} {name!r} is provided by both {owners[name]} and {impl.plugin_name}"
+                        f"{kind} {name!r} is provided by both {owners[name]} and {owner}"
                     )
-                merged[name], owners[name] = (
-                    cls,
-                    self._entry_points.get(impl.plugin_name, impl.plugin_name),
-                )
+                merged[name], owners[name] = cls, owner
         return Registry(kind, merged, owners, self.broken)
 
     def _broken_note(self) -> str:
