@@ -87,11 +87,13 @@ class PluginManager:
     def _load_entry_points(self) -> None:
         """Register what each entry point of the group names; keep the failures apart."""
         for entry in entry_points(group=ENTRY_POINT_GROUP):
-            label = self._entry_points[entry.name] = f"{entry.name} = {entry.value}"
+            label = f"{entry.name} = {entry.value}"
             try:
                 self.register(_plugin_of(entry.load()), name=entry.name)
             except Exception as exc:  # a plugin's import may raise anything
                 self.broken[label] = _one_line(exc)
+            else:
+                self._entry_points[entry.name] = label
 
     @property
     def hook(self) -> Any:
