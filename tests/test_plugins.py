@@ -199,3 +199,29 @@ def test_a_failed_registration_leaves_the_manager_usable() -> None:
         manager.register(Typo())
     manager.register(Fine())
     assert "fine" in manager.registry("force_law")
+
+
+def test_a_second_plugin_of_the_same_name_is_refused_and_takes_nothing_from_the_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    labels = {f"twin = {module}" for module in ("gf_twin_a", "gf_twin_b")}
+    for module in ("gf_twin_a", "gf_twin_b"):
+        install_fake_distribution(tmp_path, module, PLUGIN_SOURCE)
+        (tmp_path / f"{module}-0.1.dist-info" / "entry_points.txt").write_text(
+            f"[granflow]\ntwin = {module}\n"
+        )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    (refused,) = manager.broken
+    assert "already registered" in manager.broken[refused]
+    (winner,) = labels - {refused}
+
+    class Again:
+        @granflow.hookimpl
+        def granflow_force_laws(self) -> dict:
+            return {"stiction": object}
+
+    manager.register(Again(), name="again")
+    with pytest.raises(PluginError, match="stiction") as twice:
+        manager.registry("force_law")
+    assert winner in str(twice.value) and refused not in str(twice.value)
