@@ -6,6 +6,7 @@ Exit codes: 0 success, 2 bad input (nothing written), 3 unstable run.
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
 import warnings
 from pathlib import Path
@@ -15,6 +16,7 @@ from . import __version__
 from .errors import GranflowError, SceneError
 from .io import write_json
 from .outputs import check_new_file, check_writable_folder, remove, stale_run_files
+from .params import describe_all, parameters_of
 from .plugins import KINDS, PluginManager, default_manager
 from .progress import PlacementProgress, Progress
 from .scene import Scene, apply_override, builtin_scene_names, parse_override, remove_key
@@ -103,7 +105,10 @@ def _parser() -> argparse.ArgumentParser:
     )
 
     sub.add_parser("scenes", help="list the built-in scenes")
-    sub.add_parser("plugins", help="list the installed plugins by kind")
+    plugins = sub.add_parser(
+        "plugins", help="list the installed plugins by kind, or one plugin's parameters"
+    )
+    plugins.add_argument("name", nargs="?", help="a plugin's name, e.g. hertz or outlet")
 
     plot = sub.add_parser("plot", help="draw DIR/snapshots.npz as DIR/snapshots.png")
     plot.add_argument("run_dir", type=Path)
@@ -274,12 +279,35 @@ def _scenes() -> int:
     return 0
 
 
-def _plugins() -> int:
+def _plugins(name: str | None) -> int:
     manager = default_manager()
+    if name is not None:
+        return _plugin_parameters(manager, name)
     for kind in KINDS:
         names = ", ".join(sorted(manager.registry(kind).loadable()))
         print(f"{kind:12s} {names}")
     _warn_broken(manager)
+    return 0
+
+
+def _plugin_parameters(manager: PluginManager, name: str) -> int:
+    """Every plugin called ``name``: its kinds, its description and each parameter's unit,
+    range, default and description, from its declarations."""
+    found: dict[type, list[str]] = {}
+    for kind in KINDS:
+        if name in manager.registry(kind):
+            found.setdefault(manager.registry(kind)[name], []).append(kind)
+    if not found:
+        known = sorted({n for kind in KINDS for n in manager.registry(kind).loadable()})
+        raise SceneError("plugins", name, f"no such plugin (installed: {', '.join(known)})")
+    for cls, kinds in found.items():
+        doc = " ".join((inspect.getdoc(cls) or "").split("\n\n")[0].split())
+        print(f"{name} ({', '.join(kinds)}: {cls.__module__}.{cls.__qualname__}): {doc}")
+        declared = parameters_of(cls)
+        if declared is None:
+            print(f"  parameters (not declared): {inspect.signature(cls)}")
+        for line in describe_all(declared or {}):
+            print(f"  {line}")
     return 0
 
 
@@ -406,7 +434,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "scenes":
             return _scenes()
         if args.command == "plugins":
-            return _plugins()
+            return _plugins(args.name)
         if args.command == "export":
             return _export(args)
         if args.command == "reproduce":
@@ -421,6 +449,9 @@ def main(argv: list[str] | None = None) -> int:
     except GranflowError as exc:
         print(f"granflow: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except MemoryError:
+        print("granflow: error: the scene needs more memory than this machine has", file=sys.stderr)
+        return 2
     except OSError as exc:  # a path the system refused: name it, in one line
         where = exc.filename if exc.filename is not None else "output"
         print(f"granflow: error: {where}: {exc.strerror or exc}", file=sys.stderr)

@@ -83,12 +83,17 @@ class Real(Converter):
 
 @dataclass(frozen=True)
 class Integer(Converter):
-    """A whole number (an integral float such as 1e4 is accepted), at least ``low``."""
+    """A whole number (an integral float such as 1e4 is accepted) in [``low``, ``high``]."""
 
     low: int | None = None
+    high: int | None = None
 
     @property
     def description(self) -> str:  # type: ignore[override]
+        if self.low is not None and self.high is not None:
+            return f"integer in [{self.low}, {self.high}]"
+        if self.high is not None:
+            return f"integer <= {self.high}"
         return "integer" if self.low is None else f"integer >= {self.low}"
 
     def __call__(self, value: Any) -> int:
@@ -96,7 +101,9 @@ class Integer(Converter):
             raise ValueError("must be a whole number")
         if not (math.isfinite(value) and float(value).is_integer()):
             raise ValueError("must be a whole number")
-        if self.low is not None and value < self.low:
+        if (self.low is not None and value < self.low) or (
+            self.high is not None and value > self.high
+        ):
             raise ValueError(f"must be an {self.description}")
         return int(value)
 
@@ -208,9 +215,9 @@ def real_in(low: float, high: float, *, low_open: bool = False, high_open: bool 
     return Real(low, high, low_open, high_open)
 
 
-def integer(low: int | None = None) -> Integer:
-    """A whole number, at least ``low``."""
-    return Integer(low)
+def integer(low: int | None = None, high: int | None = None) -> Integer:
+    """A whole number in [low, high] (either bound optional)."""
+    return Integer(low, high)
 
 
 def one_of(*choices: str) -> OneOf:

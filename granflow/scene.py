@@ -94,6 +94,7 @@ CORE: dict[str, dict[str, Param]] = {
         ),
     },
 }
+MAX_SKIN = 10.0  # in d0
 FILLED = ("scene", "walls", "integrator", "neighbours", "stability")
 # Tables whose other keys are a plugin's parameters, checked by the plugin.
 OPEN = {"walls", "integrator"}
@@ -244,7 +245,14 @@ class Scene:
         self.steps, self.units, self.gravity = sc["steps"], sc["units"], sc["gravity"]
         self._validate_particles()
         self._validate_hopper()
-        self.data["neighbours"].setdefault("skin", 0.2 * self.d0)  # the skin scales with d0
+        neighbours = self.data["neighbours"]
+        neighbours.setdefault("skin", 0.2 * self.d0)  # the skin scales with d0
+        require(
+            neighbours["skin"] <= MAX_SKIN * self.d0,
+            "neighbours.skin",
+            neighbours["skin"],
+            f"must be <= {MAX_SKIN:g} d0 (a wider skin lists nearly every pair)",
+        )
         for section in PLUGIN_SECTIONS:
             for name, params in self.table(section).items():
                 require(isinstance(params, dict), f"{section}.{name}", params, "must be a table")

@@ -205,7 +205,10 @@ class Simulation:
                 )
         else:
             count = p["count"]
+            d_min = max(1 - 2 * p["width"], 0.1) * self.scene.d0  # draw_diameters' lower cut
+            self._check_fill(count * 0.25 * math.pi * d_min**2, count)  # before drawing any
             diam = self.draw_diameters(count)
+            self._check_fill(float(np.sum(0.25 * math.pi * diam**2)), count)
             pos, diam = self._random_positions(diam)
             vel = np.zeros(count, np.complex128)
         capacity = int(1.25 * len(pos)) + 64
@@ -214,6 +217,26 @@ class Simulation:
         self.mean_diameter = float(diam.mean()) if len(diam) else self.scene.d0
         state.acc[:] = self.gravity
         return state
+
+    def _check_fill(self, needed: float, count: int) -> None:
+        """Refuse at once particles whose area ``needed`` random placement cannot fit."""
+        p, hopper = self.scene.table("particles"), self.hopper
+        if "region" in p:
+            x0, x1, y0, y1 = p["region"]
+            room = (x1 - x0) * (y1 - y0)
+        elif hopper is not None:  # the wedge inside the wall discs, above the outlet
+            wall_d = float(self.walls.disc_diam.max(initial=0.0))
+            room = hopper.area(2.0 * self.scene.d0, hopper.height, wall_d)
+        else:
+            return
+        if needed > FILL_LIMIT * room:
+            share = 100 * needed / room if room > 0 else math.inf
+            raise SceneError(
+                "particles.count",
+                count,
+                f"cannot fit: their area {needed:.4g} is {share:.0f} % of the {room:.4g} they "
+                f"may fill, and random placement fills at most {100 * FILL_LIMIT:.0f} %",
+            )
 
     def _random_positions(self, diam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = self.scene.table("particles")
@@ -234,20 +257,6 @@ class Simulation:
             existing = (self.walls.disc_pos, self.walls.disc_diam)
         else:
             existing = None
-        x0, x1, y0, y1 = box
-        if inside is not None:  # the wedge inside the wall discs
-            room = hopper.area(y0, y1, float(self.walls.disc_diam.max(initial=0.0)))
-        else:
-            room = (x1 - x0) * (y1 - y0)
-        needed = float(np.sum(0.25 * math.pi * diam**2))
-        if needed > FILL_LIMIT * room:
-            raise SceneError(
-                "particles.count",
-                len(diam),
-                f"cannot fit: their area {needed:.4g} is {100 * needed / max(room, 1e-300):.0f} "
-                f"% of the {room:.4g} they may fill, and random placement fills at most "
-                f"{100 * FILL_LIMIT:.0f} %",
-            )
         try:
             return place_random(
                 self.rng,

@@ -163,3 +163,15 @@ def test_a_law_the_preflight_cannot_see_is_warned_about() -> None:
         warnings.simplefilter("always")
         granflow.Simulation(scene, plugins=plugins).start()
     assert any("cannot see Glue" in str(w.message) for w in caught)
+
+
+def test_plugins_name_lists_each_parameter(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plugins", "normal_dashpot"]) == 0
+    out = capsys.readouterr().out
+    assert "normal_dashpot (force_law: granflow_builtins.forces.NormalDashpot)" in out
+    assert "  gamma [1/s]: real >= 0, required." in out
+    assert "  clip: boolean (true or false), default False." in out
+    assert main(["plugins", "mcap"]) == 0
+    assert capsys.readouterr().out.count("frames_every") == 1  # an observer and a recorder
+    assert main(["plugins", "nope"]) == 2
+    _one_error_line(capsys, "'nope'", "hertz")

@@ -25,7 +25,7 @@ class DensityProbe(Observer):
 
     @declare(
         box=Param(positive_real, "side of the counting boxes", "length"),
-        n_avg=Param(integer(low=1), "steps averaged per window"),
+        n_avg=Param(integer(low=1, high=100_000), "steps averaged per window"),
         sample_every=Param(integer(low=1), "steps between samples (must divide n_avg)"),
         probe_height=Param(positive_real, "height of the probe box above the outlet", "length"),
         top=Param(positive_real, "top of the column of boxes", "length"),

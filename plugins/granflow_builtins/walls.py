@@ -7,8 +7,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from granflow import Segment, WallModel, WallSet
+from granflow.errors import SceneError
 from granflow.params import Param, array_of, boolean, declare, positive_real
 
+MAX_WALL_DISCS = 1_000_000  # past this a scene's walls are a typo, not a hopper
 FRICTION = Param(boolean, "tangential forces against these walls (false: frictionless walls)")
 
 
@@ -38,6 +40,14 @@ class ParticleWall(WallModel):
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
         pos, diam = [], []
         r_max = 0.5 * float(self.diameters.max())
+        total = sum(abs(seg.b - seg.a) for seg in segments)
+        if total / float(self.diameters.min()) > MAX_WALL_DISCS:
+            raise SceneError(
+                "walls.diameters",
+                self.diameters.tolist(),
+                f"walls {total:.3g} long would need more than {MAX_WALL_DISCS:,} discs "
+                "of these sizes",
+            )
         for seg in segments:
             length = abs(seg.b - seg.a)
             direction = (seg.b - seg.a) / length
