@@ -9,10 +9,12 @@ between.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 import warnings
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +25,7 @@ from . import __version__, checkpoint, events
 from .contacts import ContactBatch, LineContacts, PairContacts
 from .errors import InstabilityError, SceneError
 from .events import Event
-from .geometry import hopper_interior, hopper_segments, place_random
+from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_random, segment_gap
 from .interfaces import PHASES, ForceLaw, Integrator, Observer, Segment, Source, WallSet
 from .plugins import PluginManager, default_manager
 from .scene import Scene
@@ -31,7 +33,30 @@ from .stability import Preflight, estimate
 from .state import ParticleState
 from .triggers import Periodic
 
+PLACEMENT_TIME_LIMIT = 300.0  # seconds: a scene that places slower is refused, not waited on
 _PARK_Y = -1.0e9  # discharged particles wait here, out of reach, until the next rebuild
+
+
+def _physics_changes(recorded: Scene, scene: Scene) -> list[str]:
+    """Dotted keys in which ``scene`` differs from ``recorded`` outside observers and steps."""
+
+    def flat(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in data.items():
+            if isinstance(value, dict):
+                out.update(flat(value, f"{prefix}{key}."))
+            else:
+                out[f"{prefix}{key}"] = value
+        return out
+
+    free = ("observers.", "scene.steps")
+    a, b = flat(recorded.data), flat(scene.data)
+    keys = sorted(set(a) | set(b))
+    return [k for k in keys if not k.startswith(free) and a.get(k) != b.get(k)]
+
+
+def _ids(ids: np.ndarray | None) -> np.ndarray:
+    return np.empty(0, np.int64) if ids is None else np.asarray(ids, np.int64)
 
 
 class Simulation:
@@ -43,8 +68,10 @@ class Simulation:
         plugins: PluginManager | None = None,
         observers: list[Observer] | None = None,
         output_dir: Path | None = None,
+        placing: Callable[[int, int], None] | None = None,
     ) -> None:
         self.scene = scene
+        self._placing = placing
         self.output_dir = None if output_dir is None else Path(output_dir)
         self.plugins = plugins or default_manager()
         self.rng = np.random.default_rng(scene.seed)
@@ -54,7 +81,9 @@ class Simulation:
         self.skin = float(scene.table("neighbours")["skin"])
         self.event_counts: Counter[str] = Counter()
         self._next_event_id = 0
+        self.log_digest = hashlib.sha256().hexdigest()  # chained over insertions, discharges
         self._started = False
+        self._preflight_checked = False
         self._finished: dict[str, Any] | None = None
         self._resumed = False
         self._wall_time = 0.0
@@ -65,8 +94,10 @@ class Simulation:
         self.rebuilds = 0
         self._ref = np.empty(0, np.complex128)
 
+        self.hopper = Hopper.of(scene.data.get("hopper"))
         segments = self._segments()
         self.walls = self._build_walls(segments)
+        self.outlet_gap = self._measure_outlet_gap()
         self.state = self._build_particles()
         self.force_laws = self._build_force_laws()
         history = tuple(dict.fromkeys(c for law in self.force_laws for c in law.history))
@@ -109,10 +140,7 @@ class Simulation:
     # -- building -------------------------------------------------------------------------
     def _segments(self) -> list[Segment]:
         scene = self.scene
-        hopper = scene.data.get("hopper")
-        segments = []
-        if hopper is not None:
-            segments += hopper_segments(hopper["theta"], hopper["outlet"], hopper["height"])
+        segments = self.hopper.segments() if self.hopper is not None else []
         for k, seg in enumerate(scene.table("walls").get("segments", [])):
             field = f"walls.segments[{k}]"
             try:
@@ -132,17 +160,26 @@ class Simulation:
         model = self.plugins.create("wall_model", params.pop("model"), params, "walls")
         return model.build(segments, self.rng, self.scene.d0)
 
+    def _measure_outlet_gap(self) -> float | None:
+        """The outlet as built: the narrowest gap between the walls' surfaces (a hopper's)."""
+        if self.hopper is None:
+            return None
+        w = self.walls
+        if len(w.disc_pos):
+            return outlet_gap(w.disc_pos, w.disc_diam)
+        return segment_gap(w.seg_a, w.seg_b)
+
     def mass_of(self, diameters: np.ndarray) -> np.ndarray:
         """Masses by the scene's mass law: m(d0) * (d/d0)^3 (sphere) or ^2 (disc)."""
         p = self.scene.table("particles")
-        exponent = 3.0 if p.get("mass_law", "sphere") == "sphere" else 2.0
-        return float(p.get("mass", 1.0)) * (np.asarray(diameters) / self.scene.d0) ** exponent
+        exponent = 3.0 if p["mass_law"] == "sphere" else 2.0
+        return p["mass"] * (np.asarray(diameters) / self.scene.d0) ** exponent
 
     def draw_diameters(self, count: int) -> np.ndarray:
         """Diameters from the scene's distribution: d0, or Gaussian of relative width w
         truncated at two widths (and at 0.1 d0)."""
         p = self.scene.table("particles")
-        d0, w = self.scene.d0, float(p.get("width", 0.0))
+        d0, w = self.scene.d0, p["width"]
         d = np.full(count, d0)
         if w > 0:
             lo, hi = max(d0 * (1 - 2 * w), 0.1 * d0), d0 * (1 + 2 * w)
@@ -167,8 +204,11 @@ class Simulation:
                     f"particles {a} and {b} are at the same place",
                 )
         else:
-            count = int(p.get("count", 0))
+            count = p["count"]
+            d_min = max(1 - 2 * p["width"], 0.1) * self.scene.d0  # draw_diameters' lower cut
+            self._check_fill(count * 0.25 * math.pi * d_min**2, count)  # before drawing any
             diam = self.draw_diameters(count)
+            self._check_fill(float(np.sum(0.25 * math.pi * diam**2)), count)
             pos, diam = self._random_positions(diam)
             vel = np.zeros(count, np.complex128)
         capacity = int(1.25 * len(pos)) + 64
@@ -178,19 +218,37 @@ class Simulation:
         state.acc[:] = self.gravity
         return state
 
+    def _check_fill(self, needed: float, count: int) -> None:
+        """Refuse at once particles whose area ``needed`` random placement cannot fit."""
+        p, hopper = self.scene.table("particles"), self.hopper
+        if "region" in p:
+            x0, x1, y0, y1 = p["region"]
+            room = (x1 - x0) * (y1 - y0)
+        elif hopper is not None:  # the wedge inside the wall discs, above the outlet
+            wall_d = float(self.walls.disc_diam.max(initial=0.0))
+            room = hopper.area(2.0 * self.scene.d0, hopper.height, wall_d)
+        else:
+            return
+        if needed > FILL_LIMIT * room:
+            share = 100 * needed / room if room > 0 else math.inf
+            raise SceneError(
+                "particles.count",
+                count,
+                f"cannot fit: their area {needed:.4g} is {share:.0f} % of the {room:.4g} they "
+                f"may fill, and random placement fills at most {100 * FILL_LIMIT:.0f} %",
+            )
+
     def _random_positions(self, diam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = self.scene.table("particles")
-        hopper = self.scene.data.get("hopper")
+        hopper = self.hopper
         inside = None
         if "region" in p:
             box = tuple(float(v) for v in p["region"])
         elif hopper is not None:
-            half = math.radians(hopper["theta"]) / 2
-            top_half_width = hopper["outlet"] / 2 + hopper["height"] * math.tan(half)
-            box = (-top_half_width, top_half_width, 2.0 * self.scene.d0, hopper["height"])
+            box = hopper.box(2.0 * self.scene.d0, hopper.height)
             wall_d = float(self.walls.disc_diam.max(initial=0.0))
             margin = 0.5 * float(diam.max(initial=0.0)) + wall_d + 0.05 * self.scene.d0
-            inside = hopper_interior(hopper["theta"], hopper["outlet"], margin)
+            inside = hopper.interior(margin)
         elif len(diam):
             raise SceneError("particles.region", None, "needed when the scene has no hopper")
         else:
@@ -200,7 +258,15 @@ class Simulation:
         else:
             existing = None
         try:
-            return place_random(self.rng, diam, box, inside, existing)
+            return place_random(
+                self.rng,
+                diam,
+                box,
+                inside,
+                existing,
+                time_limit=PLACEMENT_TIME_LIMIT,
+                progress=self._placing,
+            )
         except ValueError as exc:
             raise SceneError("particles.count", len(diam), f"do not fit: {exc}") from None
 
@@ -293,23 +359,30 @@ class Simulation:
         return ids
 
     def emit(self, kind: str, ids: np.ndarray | None = None, **data: Any) -> Event:
-        """Create an event and hand it to sources, observers and the plugin hook."""
-        event = Event(
-            self._next_event_id,
-            kind,
-            self.step,
-            self.time,
-            np.empty(0, np.int64) if ids is None else np.asarray(ids, np.int64),
-            data,
-        )
+        """Create an event of the run and hand it to sources, observers and the plugin hook.
+        Insertions and discharges also extend ``log_digest``, which ``state_sha256`` covers."""
+        event = Event(self._next_event_id, kind, self.step, self.time, _ids(ids), data)
         self._next_event_id += 1
         self.event_counts[kind] += len(event.ids) if len(event.ids) else 1
+        if kind in (events.INSERTED, events.DISCHARGED):
+            link = f"{self.log_digest} {kind} {self.step} ".encode() + event.ids.tobytes()
+            self.log_digest = hashlib.sha256(link).hexdigest()
+        self._deliver(event)
+        return event
+
+    def note(self, kind: str, **data: Any) -> Event:
+        """An event about the run rather than of it (a checkpoint written): delivered like
+        any other but without an id or a count, so recording a run changes none of its own."""
+        event = Event(None, kind, self.step, self.time, _ids(None), data)
+        self._deliver(event)
+        return event
+
+    def _deliver(self, event: Event) -> None:
         for source in self.sources:
             source.on_event(self, event)
         for observer in self.observers:
             observer.on_event(self, event)
         self.plugins.hook.granflow_event(simulation=self, event=event)
-        return event
 
     def publish(self, topic: str, values: dict[str, Any]) -> None:
         """Hand a measurement (name -> number or array) to every observer, so that recorders
@@ -323,17 +396,25 @@ class Simulation:
         """Simulated time in the scene's units (step * dt)."""
         return self.step * self.dt
 
+    def check_preflight(self) -> None:
+        """Refuse (InstabilityError) or warn as ``stability.preflight`` says, before anything
+        runs or is written."""
+        if self._preflight_checked:
+            return
+        self._preflight_checked = True
+        pf = self.preflight
+        mode = self.scene.table("stability")["preflight"]
+        if pf.fatal and mode == "refuse":
+            raise InstabilityError(0, pf.fatal, pf.suggested_dt, pf.suggested_basis)
+        if mode != "off":
+            for message in pf.warnings + ([pf.fatal] if pf.fatal else []):
+                warnings.warn(message, RuntimeWarning, stacklevel=2)
+
     def start(self) -> None:
         """Pre-flight check, forces at t = 0, and the run-started notifications."""
         if self._started:
             return
-        pf = self.preflight
-        mode = self.scene.table("stability")["preflight"]
-        if pf.fatal and mode == "refuse":
-            raise InstabilityError(0, pf.fatal, pf.suggested_dt)
-        if mode != "off":
-            for message in pf.warnings + ([pf.fatal] if pf.fatal else []):
-                warnings.warn(message, RuntimeWarning, stacklevel=2)
+        self.check_preflight()
         self._started = True
         if not self._resumed:  # a restored run already has its lists and forces
             self._rebuild()
@@ -430,15 +511,22 @@ class Simulation:
         self.max_overlap = max(self.max_overlap, self._window_overlap)
         window, self._window_overlap = self._window_overlap, 0.0
         s = self.state
-        suggestion = self.preflight.suggested_dt or 0.5 * self.dt
+        pf = self.preflight
+        if pf.suggested_dt is not None and pf.suggested_dt < self.dt:
+            suggestion, basis = pf.suggested_dt, pf.suggested_basis
+        else:  # the estimate did not foresee this: it is no guide below the present dt
+            suggestion, basis = 0.5 * self.dt, "half the present dt"
         if not (np.isfinite(s.pos).all() and np.isfinite(s.vel).all()):
-            raise InstabilityError(self.step, "non-finite positions or velocities", suggestion)
+            raise InstabilityError(
+                self.step, "non-finite positions or velocities", suggestion, basis
+            )
         if window > self._max_overlap_allowed:
             raise InstabilityError(
                 self.step,
                 f"overlap reached {window / self.mean_diameter:.3g} of a diameter "
                 f"(limit {self._max_overlap_allowed / self.mean_diameter:.3g})",
                 suggestion,
+                basis,
             )
         speed = float(np.abs(s.vel[s.alive]).max(initial=0.0))
         if speed > self._speed_limit:
@@ -446,6 +534,7 @@ class Simulation:
                 self.step,
                 f"runaway energy: speed {speed:.3g} exceeds {self._speed_limit:.3g}",
                 suggestion,
+                basis,
             )
 
     # -- checkpoints -------------------------------------------------------------------------
@@ -460,10 +549,22 @@ class Simulation:
         plugins: PluginManager | None = None,
         observers: list[Observer] | None = None,
         output_dir: Path | None = None,
+        scene: Scene | None = None,
     ) -> Simulation:
-        """A simulation continuing from ``blob`` (its scene comes from the checkpoint)."""
+        """A simulation continuing from ``blob``, with the checkpoint's scene or with
+        ``scene``, which may differ from it only in its observers and its step count."""
         meta, arrays = checkpoint.read(blob)
-        sim = cls(Scene(meta["scene"]), plugins, observers, output_dir)
+        recorded = Scene(meta["scene"])
+        if scene is not None:
+            changed = _physics_changes(recorded, scene)
+            if changed:
+                raise SceneError(
+                    "--resume",
+                    changed[0],
+                    "cannot change the physics of a recorded run "
+                    "(only observers, steps and the output folder may change)",
+                )
+        sim = cls(scene or recorded, plugins, observers, output_dir)
         checkpoint.restore(sim, meta, arrays)
         return sim
 
@@ -499,11 +600,17 @@ class Simulation:
             "particles_discharged": self.event_counts[events.DISCHARGED],
             "particles_inserted": self.event_counts[events.INSERTED],
             "max_overlap_ratio": max_overlap / self.mean_diameter,
+            "outlet_gap": self.outlet_gap,
             "neighbour_rebuilds": self.rebuilds,
             "integrator": self.scene.table("integrator")["name"],
             "force_laws": [type(law).__name__ for law in self.force_laws],
-            "state_sha256": self.state.sha256(),
+            "state_sha256": self.state_sha256(),
         }
+
+    def state_sha256(self) -> str:
+        """Hash of the particles in play (ids, positions, velocities) and of the run's log of
+        insertions and discharges: two runs that end empty still differ by how they got there."""
+        return hashlib.sha256(f"{self.state.sha256()} {self.log_digest}".encode()).hexdigest()
 
     def finish(self) -> dict[str, Any]:
         """End the run: final stability check, run-ended notifications; returns the summary."""

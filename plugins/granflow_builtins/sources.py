@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from granflow import Event, Simulation, Source
 from granflow.errors import SceneError, require
 from granflow.events import DISCHARGED
-from granflow.geometry import hopper_interior, place_random
+from granflow.geometry import place_random
+from granflow.params import Param, array_of, declare, integer, non_negative_real, optional, real
 from granflow.triggers import At, Periodic
 
 
@@ -19,22 +18,27 @@ class Outlet(Source):
     line-wall gate closes the hopper's outlet at y = 0 until that time, then opens with an
     ``outlet_opened`` event."""
 
+    @declare(
+        below=Param(real, "particles below this height leave the run", "length"),
+        every=Param(integer(low=1), "steps between checks"),
+        opens_at=Param(
+            non_negative_real, "time the gate across the outlet opens (0: no gate)", "s"
+        ),
+    )
     def __init__(self, below: float = -2.0, every: int = 10, opens_at: float = 0.0) -> None:
-        require(isinstance(every, int) and every >= 1, "every", every, "must be an integer >= 1")
-        require(opens_at >= 0, "opens_at", opens_at, "must be >= 0")
-        self.below = float(below)
-        self.every = int(every)
-        self.opens_at = float(opens_at)
+        self.below = below
+        self.every = every
+        self.opens_at = opens_at
         self.trigger = Periodic(self.every)
         self.gate_open = True
 
     def bind(self, simulation: Simulation) -> None:
         if self.opens_at <= 0:
             return
-        hopper = simulation.scene.data.get("hopper")
+        hopper = simulation.hopper
         if hopper is None:
             raise SceneError("sources.outlet.opens_at", self.opens_at, "needs a [hopper]")
-        half = 0.5 * hopper["outlet"] + 2.0 * simulation.scene.d0
+        half = 0.5 * hopper.outlet + 2.0 * simulation.scene.d0
         simulation.add_wall_segments("gate", -half, half, friction=True)
         self.gate_open = False
         self.open_step = max(1, round(self.opens_at / simulation.dt))
@@ -69,27 +73,32 @@ class Refill(Source):
     particles that find no room wait for the next check. ``band`` = (y0, y1) defaults to the
     top tenth of the hopper."""
 
+    @declare(
+        every=Param(integer(low=1), "steps between refills"),
+        band=Param(
+            optional(array_of(real, length=2)),
+            "heights [y0, y1] to insert between (default: the top tenth of the hopper)",
+            "length",
+        ),
+    )
     def __init__(self, every: int = 100, band: list[float] | None = None) -> None:
-        require(isinstance(every, int) and every >= 1, "every", every, "must be an integer >= 1")
         if band is not None:
-            require(len(band) == 2 and band[0] < band[1], "band", band, "must be [y0, y1]")
+            require(band[0] < band[1], "band", band, "must be [y0, y1] with y0 < y1")
         self.band = band
-        self.trigger = Periodic(int(every))
+        self.trigger = Periodic(every)
         self.pending = 0
         self.inserted = 0
 
     def bind(self, simulation: Simulation) -> None:
-        hopper = simulation.scene.data.get("hopper")
+        hopper = simulation.hopper
         if hopper is None:
             raise SceneError("sources.refill", {}, "needs a [hopper]")
-        height = float(hopper["height"])
+        height = hopper.height
         y0, y1 = self.band if self.band is not None else (0.9 * height, height - 1.0)
-        half = math.radians(hopper["theta"]) / 2
-        x = hopper["outlet"] / 2 + y1 * math.tan(half)
-        self.box = (-x, x, y0, y1)
+        self.box = hopper.box(y0, y1)
         wall_d = float(simulation.walls.disc_diam.max(initial=0.0))
         margin = simulation.scene.d0 * 1.5 + wall_d
-        self.inside = hopper_interior(hopper["theta"], hopper["outlet"], margin)
+        self.inside = hopper.interior(margin)
 
     def on_event(self, simulation: Simulation, event: Event) -> None:
         if event.type == DISCHARGED:

@@ -7,33 +7,47 @@ from collections.abc import Sequence
 import numpy as np
 
 from granflow import Segment, WallModel, WallSet
-from granflow.errors import require
+from granflow.errors import SceneError
+from granflow.params import Param, array_of, boolean, declare, positive_real
+
+MAX_WALL_DISCS = 1_000_000  # past this a scene's walls are a typo, not a hopper
+FRICTION = Param(boolean, "tangential forces against these walls (false: frictionless walls)")
 
 
 class ParticleWall(WallModel):
     """Each segment becomes a row of touching fixed discs, diameters drawn at random from
     ``diameters`` (two values = rough, as in the paper; one = smooth). Disc centres sit
     ``max(diameters)/2`` behind the segment, on the side away from the flow, so the largest
-    discs touch the segment line. ``friction = false`` switches off tangential forces
-    against these walls alone. Diameters are in the scene's length unit.
+    discs touch the segment line; where the segment has a ``lip`` (a hopper's outlet edge)
+    the first disc sits beyond its start instead, its surface through the start point, so
+    that the outlet between two walls is the gap the scene names. ``friction = false``
+    switches off tangential forces against these walls alone. Diameters are in the scene's
+    length unit.
     """
 
+    @declare(
+        diameters=Param(
+            array_of(positive_real, min_length=1),
+            "wall disc diameters drawn at random (one value: smooth walls)",
+            "length",
+        ),
+        friction=FRICTION,
+    )
     def __init__(self, diameters: Sequence[float] = (0.4, 0.8), friction: bool = True) -> None:
-        diameters = list(diameters) if isinstance(diameters, list | tuple) else [diameters]
-        require(len(diameters) >= 1, "diameters", diameters, "give at least one diameter")
-        for d in diameters:
-            require(
-                isinstance(d, int | float) and d > 0,
-                "diameters",
-                diameters,
-                "must be positive numbers",
-            )
         self.diameters = np.asarray(diameters, float)
-        self.friction = bool(friction)
+        self.friction = friction
 
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
         pos, diam = [], []
         r_max = 0.5 * float(self.diameters.max())
+        total = sum(abs(seg.b - seg.a) for seg in segments)
+        if total / float(self.diameters.min()) > MAX_WALL_DISCS:
+            raise SceneError(
+                "walls.diameters",
+                self.diameters.tolist(),
+                f"walls {total:.3g} long would need more than {MAX_WALL_DISCS:,} discs "
+                "of these sizes",
+            )
         for seg in segments:
             length = abs(seg.b - seg.a)
             direction = (seg.b - seg.a) / length
@@ -42,7 +56,10 @@ class ParticleWall(WallModel):
             along = np.concatenate(([0.0], np.cumsum(0.5 * (d[:-1] + d[1:]))))
             keep = along <= length
             offset = -seg.side * r_max if seg.side is not None else 0.0
-            pos.append(seg.a + offset + direction * along[keep])
+            row = seg.a + offset + direction * along[keep]
+            if seg.lip is not None:
+                row[0] = seg.a + 0.5 * d[0] * seg.lip
+            pos.append(row)
             diam.append(d[keep])
         pos_all = np.concatenate(pos)
         return WallSet(
@@ -56,8 +73,9 @@ class LineWall(WallModel):
     """Each segment is an exact line; a touching particle feels the forces of a disc of
     diameter d0 and infinite mass at the contact point."""
 
+    @declare(friction=FRICTION)
     def __init__(self, friction: bool = True) -> None:
-        self.friction = bool(friction)
+        self.friction = friction
 
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
         return WallSet(
