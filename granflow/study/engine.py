@@ -18,6 +18,7 @@ from typing import Any
 
 from ..errors import SceneError
 from ..io import write_json
+from ..outputs import check_writable_folder
 from .plan import plan
 from .progress import SweepProgress
 from .runner import execute, is_done, read_run, run_dir
@@ -129,6 +130,7 @@ def sweep(
     spec = load_spec(spec)
     tasks = plan(spec)  # raises SceneError before anything is written
     root = Path(out) if out is not None else Path("runs") / "sweeps" / spec.name
+    check_writable_folder(root)
     todo = [t for t in tasks if not is_done(run_dir(root, t["key"]), t["analyze"])]
     files: dict[str, dict[str, Any]] = {}
     connect = _client(client, scheduler, workers, retries) if todo else _no_client()

@@ -98,22 +98,34 @@ def check_plugins(scene: Scene, plugins: PluginManager, seen: set[str]) -> None:
             seen.add(token)
 
 
+def _recorders(spec: Spec, plugins: PluginManager) -> list[str]:
+    """The recorders each run adds: with ``record = true`` every one the plugins provide
+    and can import (as ``granflow run`` does), else those named, which must exist."""
+    registry = plugins.registry("recorder")
+    if spec.record is True:
+        return list(registry.loadable())
+    for name in spec.record or ():
+        if name not in registry:
+            known = ", ".join(registry) or "none"
+            raise SceneError("sweep.record", name, f"unknown recorder (known: {known})")
+    return list(spec.record or ())
+
+
 def plan(spec: Spec, plugins: PluginManager | None = None) -> list[dict[str, Any]]:
-    """Every run of ``spec`` as plain data (key, seed, cells, scene, steps, recorders,
-    analyze, remaining_at), in grid order with the seeds innermost; raises SceneError on
-    the first bad point, before anything has run."""
+    """Every run of ``spec`` as plain data (key, seed, cells, the resolved scene with its
+    recorders, steps, analyze, remaining_at), in grid order with the seeds innermost;
+    raises SceneError on the first bad point, before anything has run."""
     plugins = plugins or default_manager()
     base = Scene.load(spec.scene).data
+    recorders = _recorders(spec, plugins)
     seen: set[str] = set()
     tasks = []
     for cells, overrides in _points(spec):
         for seed in spec.seeds:
             scene = _resolved(base, overrides, seed)
-            recorded = scene
-            tables = {f"observers.{r}": {} for r in spec.recorders}
-            tables = {k: v for k, v in tables.items() if k[10:] not in scene.table("observers")}
-            if tables:
-                recorded = scene.with_overrides(**tables)
+            absent = [r for r in recorders if r not in scene.table("observers")]
+            tables = {f"observers.{r}": {} for r in absent}
+            recorded = scene.with_overrides(**tables) if tables else scene
             try:
                 check_plugins(recorded, plugins, seen)
             except SceneError as exc:

@@ -18,7 +18,6 @@ from typing import Any
 from ..errors import SceneError, require
 from ..scene import parse_toml
 
-RECORDERS = ("mcap", "rerun")  # the observers ``record`` may ask for
 SPEC_KEYS = {
     "name": "a label for the study (default: the file's name)",
     "description": "one line saying what the study asks",
@@ -46,7 +45,7 @@ class Spec:
     variants: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
     steps: int | None = None
     seconds: float | None = None
-    recorders: tuple[str, ...] = ()
+    record: bool | tuple[str, ...] = False
     analyze: bool = False
     remaining_at: tuple[int, ...] = ()
     description: str = ""
@@ -97,11 +96,11 @@ def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Sp
     require(isinstance(scene, str) and scene != "", "sweep.scene", scene, "must be a name or path")
     if base is not None and scene.endswith(".toml") and not Path(scene).is_absolute():
         scene = str(base / scene)
-    recorders = _recorders(table.get("record", False))
+    record = _recorders(table.get("record", False))
     analyze = table.get("analyze", False)
     require(isinstance(analyze, bool), "sweep.analyze", analyze, "must be true or false")
     require(
-        not analyze or "mcap" in recorders,
+        not analyze or record is True or "mcap" in (record or ()),
         "sweep.analyze",
         analyze,
         "needs the MCAP record (record = true or record = ['mcap'])",
@@ -123,7 +122,7 @@ def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Sp
         variants=_variants(table.get("variants", {}), table.get("grid", {})),
         steps=steps,
         seconds=None if seconds is None else float(seconds),
-        recorders=recorders,
+        record=record,
         analyze=analyze,
         remaining_at=_steps_list(table.get("remaining_at", [])),
         description=str(table.get("description", "")),
@@ -134,11 +133,13 @@ def _integer(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
 
-def _recorders(value: Any) -> tuple[str, ...]:
+def _recorders(value: Any) -> bool | tuple[str, ...]:
+    """``true`` (every recorder the plugins provide, as ``granflow run``), ``false``, or
+    recorders by name (checked against the plugins when the runs are planned)."""
     if isinstance(value, bool):
-        return RECORDERS if value else ()
-    ok = isinstance(value, list) and all(v in RECORDERS for v in value)
-    require(ok, "sweep.record", value, f"must be true, false or a list from {list(RECORDERS)}")
+        return value
+    ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
+    require(ok, "sweep.record", value, "must be true, false or a list of recorder names")
     return tuple(dict.fromkeys(value))
 
 
