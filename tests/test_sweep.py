@@ -277,3 +277,20 @@ def test_an_existing_cluster_by_its_address(client: Any, tmp_path: Path) -> None
     assert main(["sweep", str(path), "--scheduler", address, "--out", str(out), "--quiet"]) == 0
     rows = read_table(out / "results.parquet").to_pylist()
     assert [(r["seed"], r["status"]) for r in rows] == [(1, "ok"), (2, "ok")]
+
+
+def test_progress_line_counts_done_failed_and_eta() -> None:
+    import io
+
+    from granflow.study.progress import SweepProgress
+
+    stream = io.StringIO()
+    progress = SweepProgress(3, stream=stream)
+    progress.update()
+    progress.update(failed=True)
+    progress.close()
+    last = stream.getvalue().rstrip("\n").split("\r")[-1]
+    assert last.startswith("sweep: 2/3 runs done, 1 failed, ETA")
+    quiet = io.StringIO()
+    SweepProgress(3, enabled=False, stream=quiet).update()
+    assert quiet.getvalue() == ""

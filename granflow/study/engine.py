@@ -74,6 +74,7 @@ def _no_client() -> Iterator[tuple[Any, bool]]:
 
 
 def _submit(client: Any, tasks: list[dict[str, Any]], root: Path, retries: int) -> Any:
+    """One Dask task per run, named by the run's key, retried ``retries`` times."""
     return client.map(
         execute,
         tasks,
