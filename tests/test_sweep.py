@@ -294,3 +294,18 @@ def test_progress_line_counts_done_failed_and_eta() -> None:
     quiet = io.StringIO()
     SweepProgress(3, enabled=False, stream=quiet).update()
     assert quiet.getvalue() == ""
+
+
+def test_the_readme_spec_plans_and_grid_keys_refine_variants() -> None:
+    import re
+    import tomllib
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = re.findall(r"```toml\n(\[sweep\].*?)```", readme, flags=re.S)[0]
+    tasks = plan(load_spec(tomllib.loads(block)))
+    assert len(tasks) == 16 and tasks[-1]["cells"]["method"] == "gear5"
+    assert tasks[-1]["scene"]["integrator"]["name"] == "gear5"
+    variant = {"paper": {"forces": {"hertz": {"Y": 1e6}, "cundall": {"k_s": 1e3, "mu": 0.5}}}}
+    study = spec(grid={"forces.cundall.mu": [0.1]}, variants={"model": variant})
+    forces = plan(load_spec(study))[0]["scene"]["forces"]
+    assert set(forces) == {"hertz", "cundall"} and forces["cundall"]["mu"] == 0.1

@@ -50,7 +50,9 @@ def _points(spec: Spec) -> list[tuple[dict[str, Any], list[tuple[str, str, Any]]
     points = []
     for combo in itertools.product(*axes):
         cells = {col: _column_value(v) for col, (v, _) in zip(spec.columns, combo, strict=True)}
-        points.append((cells, [o for _, overrides in combo for o in overrides]))
+        # variants first, so that a grid key refines what a variant set
+        layers = [*combo[len(spec.grid) :], *combo[: len(spec.grid)]]
+        points.append((cells, [o for _, overrides in layers for o in overrides]))
     return points
 
 

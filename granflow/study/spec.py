@@ -25,7 +25,7 @@ SPEC_KEYS = {
     "steps": "steps per run (default: the scene's own)",
     "seconds": "simulated time per run instead of steps: steps = seconds / dt",
     "seeds": "the ensemble: every grid point runs once per seed",
-    "record": "true (run.mcap and run.rrd), false, or a list of recorders",
+    "record": "true (every recorder, as granflow run), false, or a list of recorders",
     "analyze": "analyse each record; its scalars join the table",
     "remaining_at": "steps at which the particles left are counted",
     "grid": "dotted scene keys -> lists of values",
