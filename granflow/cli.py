@@ -471,11 +471,14 @@ def _sweep(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         scheduler=args.scheduler,
     )
-    failed = table.column("status").to_pylist().count("failed")
+    failed = [r for r in table.to_pylist() if r["status"] == "failed"]
     print(
-        f"{spec.name}: {table.num_rows} runs, {failed} failed -> {out / 'results.parquet'}, "
-        f"{out / 'aggregate.parquet'}"
+        f"{spec.name}: {table.num_rows} runs, {len(failed)} failed -> "
+        f"{out / 'results.parquet'}, {out / 'aggregate.parquet'}"
     )
+    for r in failed[:5]:
+        where = ", ".join(f"{c} = {r[c]}" for c in ["seed", *spec.columns])
+        print(f"granflow: failed run ({where}): {r['error']}", file=sys.stderr)
     for path in plots.write_plots(out, missing_ok=True):
         print(f"wrote {path}")
     return 0

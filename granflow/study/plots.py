@@ -207,9 +207,10 @@ def write_plots(folder: Path, missing_ok: bool = False) -> list[Path]:
     rows = [r for r in read_table(folder / "results.parquet").to_pylist() if r["status"] == "ok"]
     if not rows:
         return []
+    varied = [c for c in columns if len({json.dumps(r.get(c)) for r in rows}) > 1]
     written = [
         _figure(rows, column, columns, folder / f"plot_{_safe(column)}.png")
-        for column in (columns or ["seed"])
+        for column in (varied or ["seed"])
     ]
     if OUTLET in columns and RATE in rows[0]:
         fits = beverloo_fits(rows, [c for c in columns if c != OUTLET], float(meta["gravity"]))
