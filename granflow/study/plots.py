@@ -171,13 +171,15 @@ def _beverloo_figure(fits: list[dict], path: Path) -> Path:
                 f"C = {fixed['C']:.3f} ± {fixed['C_err']:.3f}, k = {fixed['k']:.2f} ± "
                 f"{fixed['k_err']:.2f}"
             )
+            if "chi2_per_dof" in fixed:
+                label += f", χ²/dof = {fixed['chi2_per_dof']:.1f}"
             ax.plot(grid, _law(grid, fixed, entry["g"]), "-", color=colour, label=label)
         if "beta" in free:
             label = f"exponent free: {free['beta']:.2f} ± {free['beta_err']:.2f}"
             ax.plot(grid, _law(grid, free, entry["g"]), "--", color=colour, label=label)
     ax.set_xlabel("outlet D (d0)")
     ax.set_ylabel("discharge rate W (particles/s)")
-    ax.set_title("2D Beverloo: W = C ρ √g (D − k d)^{3/2}", fontsize=9)
+    ax.set_title("2D Beverloo: W = C ρ √g (D − k d)$^{3/2}$", fontsize=9)
     if ax.get_legend_handles_labels()[1]:
         ax.legend(fontsize=7)
     fig.tight_layout()
