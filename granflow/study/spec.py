@@ -40,7 +40,7 @@ class Spec:
 
     name: str
     scene: str
-    seeds: tuple[int, ...]
+    seeds: tuple[int | None, ...]  # (None,): one run per grid point with the scene's own seed
     grid: dict[str, list[Any]] = field(default_factory=dict)
     variants: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
     steps: int | None = None
@@ -113,7 +113,8 @@ def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Sp
         ok = isinstance(seconds, int | float) and not isinstance(seconds, bool) and seconds > 0
         require(ok, "sweep.seconds", seconds, "must be a number > 0")
     name = table.get("name", default_name)
-    require(isinstance(name, str) and name != "", "sweep.name", name, "must be a string")
+    plain = isinstance(name, str) and name not in ("", ".", "..") and "/" not in name
+    require(plain, "sweep.name", name, "must be a plain name (it names the study's folder)")
     return Spec(
         name=name,
         scene=scene,
@@ -143,9 +144,9 @@ def _recorders(value: Any) -> bool | tuple[str, ...]:
     return tuple(dict.fromkeys(value))
 
 
-def _seeds(value: Any) -> tuple[int, ...]:
+def _seeds(value: Any) -> tuple[int | None, ...]:
     if value == [None]:  # no ensemble: the scene's own seed
-        return (None,)  # type: ignore[return-value]
+        return (None,)
     ok = isinstance(value, list) and value and all(_integer(s) and s >= 0 for s in value)
     require(bool(ok), "sweep.seeds", value, "must be a non-empty list of whole numbers >= 0")
     require(len(set(value)) == len(value), "sweep.seeds", value, "has a seed twice")
