@@ -1,79 +1,66 @@
 """Analysis of runs from plain arrays: local densities, spectra, and discharge.
 
 Everything takes numpy arrays (positions per frame, event times), so the same functions serve a
-live run and a recorded one.
+live run and a recorded one. Names load on first use: a run that only measures densities does
+not import the spectral and fitting code (scipy.signal, scipy.optimize).
 """
 
-from .density import (
-    BOX,
-    N_AVG,
-    BoxGrid,
-    DensityAccumulator,
-    DensitySeries,
-    GaussianField,
-    Measure,
-    WindowMean,
-    as_complex,
-    axis_density,
-    box_density,
-    coarse_grained_density,
-    probe_density,
-)
-from .discharge import (
-    BeverlooFit,
-    RateFit,
-    beverloo,
-    cumulative_outflow,
-    discharge_rate,
-    fit_beverloo,
-)
-from .spectrum import (
-    Band,
-    SlopeFit,
-    Spectrum,
-    crossing_rate,
-    cutoffs,
-    fit_slope,
-    loglog_fit,
-    measurement_tilt,
-    power_spectrum,
-    propose_band,
-    shot_noise_density,
-    shot_noise_psd,
-    shot_noise_spectrum,
-)
+from __future__ import annotations
 
-__all__ = [
-    "BOX",
-    "N_AVG",
-    "Band",
-    "BeverlooFit",
-    "BoxGrid",
-    "DensityAccumulator",
-    "DensitySeries",
-    "GaussianField",
-    "Measure",
-    "RateFit",
-    "SlopeFit",
-    "Spectrum",
-    "WindowMean",
-    "as_complex",
-    "axis_density",
-    "beverloo",
-    "box_density",
-    "coarse_grained_density",
-    "crossing_rate",
-    "cumulative_outflow",
-    "cutoffs",
-    "discharge_rate",
-    "fit_beverloo",
-    "fit_slope",
-    "loglog_fit",
-    "measurement_tilt",
-    "power_spectrum",
-    "probe_density",
-    "propose_band",
-    "shot_noise_density",
-    "shot_noise_psd",
-    "shot_noise_spectrum",
-]
+import importlib
+from typing import Any
+
+_WHERE = {
+    "density": [
+        "BOX",
+        "N_AVG",
+        "BoxGrid",
+        "DensityAccumulator",
+        "DensitySeries",
+        "GaussianField",
+        "Measure",
+        "WindowMean",
+        "as_complex",
+        "axis_density",
+        "box_density",
+        "coarse_grained_density",
+        "probe_density",
+    ],
+    "discharge": [
+        "BeverlooFit",
+        "RateFit",
+        "beverloo",
+        "cumulative_outflow",
+        "discharge_rate",
+        "fit_beverloo",
+    ],
+    "spectrum": [
+        "Band",
+        "SlopeFit",
+        "Spectrum",
+        "crossing_rate",
+        "cutoffs",
+        "fit_slope",
+        "loglog_fit",
+        "measurement_tilt",
+        "power_spectrum",
+        "propose_band",
+        "shot_noise_density",
+        "shot_noise_psd",
+        "shot_noise_spectrum",
+    ],
+}
+_MODULE_OF = {name: module for module, names in _WHERE.items() for name in names}
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _MODULE_OF:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_MODULE_OF[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__
