@@ -555,12 +555,12 @@ class StepTimer:
 
     def __call__(self) -> None:
         sim = self.sim
-        alive, rebuilds = sim.state.n_alive, sim.rebuilds
+        alive, rebuilds = sim.state.n_alive, sim.neighbours.rebuilds
         tick = time.perf_counter()
         sim.run(self.steps)
         self.seconds += time.perf_counter() - tick
         self.particle_steps += self.steps * alive
-        self.rebuilds += sim.rebuilds - rebuilds
+        self.rebuilds += sim.neighbours.rebuilds - rebuilds
 
     def info(self) -> dict[str, Any]:
         """The measured rate and what it was measured on."""

@@ -73,14 +73,16 @@ def instrument(sim: granflow.Simulation) -> None:
     ):
         setattr(cls, name, timed(label, getattr(cls, name)))
     for name, label in (
-        ("_moved_too_far", "rebuild check / compaction"),
         ("_check_stability", "sources, observers, checks"),
         ("_advance", "loop and bookkeeping"),
         ("_service", "sources, observers, checks"),
         ("_compute_forces", "force assembly (sum, F / m + g)"),
-        ("_rebuild", "rebuild check / compaction"),
     ):
         setattr(sim, name, timed(label, getattr(sim, name)))
+    for name in ("needs_rebuild", "rebuild"):
+        setattr(
+            sim.neighbours, name, timed("rebuild check / compaction", getattr(sim.neighbours, name))
+        )
     sim.state.compact = timed("rebuild check / compaction", sim.state.compact)
     for law in sim.force_laws:
         law.add_forces = timed(f"force law: {type(law).__name__}", law.add_forces)

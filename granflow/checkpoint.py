@@ -15,40 +15,31 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import events
-
 if TYPE_CHECKING:
+    from .contacts import ContactBatch
     from .simulation import Simulation
 
-FORMAT = "granflow-checkpoint-2"  # 2: the insertion and discharge log digest
+FORMAT = "granflow-checkpoint-2"  # 2: each owner's part under its name; the event log digest
 
 
 def capture(sim: Simulation) -> bytes:
-    """Serialise ``sim`` after its last completed step."""
-    arrays: dict[str, np.ndarray] = {}
-    for key, value in sim.state.to_arrays().items():
-        arrays[f"state.{key}"] = value
-    arrays["sim.ref"] = sim._ref
-    for tag, (a, b, f) in sim._line_segments.items():
-        arrays[f"lines.{tag}.a"], arrays[f"lines.{tag}.b"], arrays[f"lines.{tag}.f"] = a, b, f
-    groups = {"pairs": sim.pairs} | ({"lines": sim.lines} if sim.lines is not None else {})
+    """Serialise ``sim`` after its last completed step, asking each owner for its state."""
+    run_meta, run_arrays = sim.checkpoint_state()
+    neighbours_meta, neighbours_arrays = sim.neighbours.checkpoint_state()
+    groups = _groups(sim)
+    arrays = (
+        _prefixed("state.", sim.state.to_arrays())
+        | _prefixed("run.", run_arrays)
+        | _prefixed("neighbours.", neighbours_arrays)
+    )
     for name, group in groups.items():
-        for key, value in group.list_arrays().items():
-            arrays[f"group.{name}.{key}"] = value
+        arrays |= _prefixed(f"group.{name}.", group.list_arrays())
     meta: dict[str, Any] = {
         "format": FORMAT,
         "scene": sim.scene.data,
-        "step": sim.step,
-        "dirty": sim._dirty,
-        "max_overlap": sim.max_overlap,
-        "window_overlap": sim._window_overlap,
-        "rebuilds": sim.rebuilds,
-        "event_counts": dict(sim.event_counts),
-        "next_event_id": sim._next_event_id,
-        "log_digest": sim.log_digest,
-        "line_tags": list(sim._line_segments),
+        "run": run_meta,
+        "neighbours": neighbours_meta,
         "groups": list(groups),
-        "rng": sim.rng.bit_generator.state,
         "integrator": sim.integrator.checkpoint_state(),
         "sources": [source.checkpoint_state() for source in sim.sources],
     }
@@ -72,33 +63,26 @@ def read(blob: bytes) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 
 
 def restore(sim: Simulation, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
-    """Put a freshly built ``sim`` (same scene) into the checkpointed state."""
-    sim.state.restore_arrays(
-        {k[len("state.") :]: v for k, v in arrays.items() if k.startswith("state.")}
-    )
-    sim._line_segments = {
-        tag: (arrays[f"lines.{tag}.a"], arrays[f"lines.{tag}.b"], arrays[f"lines.{tag}.f"])
-        for tag in meta["line_tags"]
-    }
-    sim._sync_lines()
+    """Put a freshly built ``sim`` (same scene) into the checkpointed state: each owner
+    restores its own part, the contact lists after the line walls they index."""
+    sim.state.restore_arrays(_unprefixed("state.", arrays))
+    sim.restore_state(meta["run"], _unprefixed("run.", arrays))
+    groups = _groups(sim)
     for name in meta["groups"]:
-        group = sim.pairs if name == "pairs" else sim.lines
-        prefix = f"group.{name}."
-        group.restore_list(
-            sim.state, {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
-        )
-    sim._ref = arrays["sim.ref"].copy()
-    sim.step = int(meta["step"])
-    sim._dirty = bool(meta["dirty"])
-    sim.max_overlap = float(meta["max_overlap"])
-    sim._window_overlap = float(meta["window_overlap"])
-    sim.rebuilds = int(meta["rebuilds"])
-    lifecycle = (events.RUN_STARTED, events.RUN_ENDED)  # counted afresh by each run segment
-    sim.event_counts.update({k: v for k, v in meta["event_counts"].items() if k not in lifecycle})
-    sim._next_event_id = int(meta["next_event_id"])
-    sim.log_digest = str(meta["log_digest"])
-    sim.rng.bit_generator.state = meta["rng"]
+        groups[name].restore_list(sim.state, _unprefixed(f"group.{name}.", arrays))
+    sim.neighbours.restore_state(meta["neighbours"], _unprefixed("neighbours.", arrays))
     sim.integrator.restore_state(meta["integrator"])
     for source, saved in zip(sim.sources, meta["sources"], strict=True):
         source.restore_state(saved)
-    sim._resumed = True
+
+
+def _groups(sim: Simulation) -> dict[str, ContactBatch]:
+    return {"pairs": sim.pairs} | ({"lines": sim.lines} if sim.lines is not None else {})
+
+
+def _prefixed(prefix: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {f"{prefix}{key}": value for key, value in arrays.items()}
+
+
+def _unprefixed(prefix: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}

@@ -19,21 +19,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from . import __version__, checkpoint, events
+from .build import build, draw_diameters, masses
 from .contacts import ContactBatch, LineContacts, PairContacts
 from .errors import InstabilityError, SceneError
 from .events import Event
-from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_random, segment_gap
-from .interfaces import PHASES, ForceLaw, Integrator, Observer, Segment, Source, WallSet
+from .interfaces import Integrator, Observer, Source
+from .neighbours import NeighbourList
 from .plugins import PluginManager, default_manager
 from .scene import Scene
 from .stability import Preflight, estimate
-from .state import ParticleState
 from .triggers import Periodic
 
-PLACEMENT_TIME_LIMIT = 300.0  # seconds: a scene that places slower is refused, not waited on
 _PARK_Y = -1.0e9  # discharged particles wait here, out of reach, until the next rebuild
 
 
@@ -78,7 +76,6 @@ class Simulation:
         self.dt = scene.dt
         self.step = 0
         self.gravity = complex(0.0, -scene.gravity)
-        self.skin = float(scene.table("neighbours")["skin"])
         self.event_counts: Counter[str] = Counter()
         self._next_event_id = 0
         self.log_digest = hashlib.sha256().hexdigest()  # chained over insertions, discharges
@@ -91,15 +88,12 @@ class Simulation:
         self._particle_steps = 0.0
         self.max_overlap = 0.0
         self._window_overlap = 0.0
-        self.rebuilds = 0
-        self._ref = np.empty(0, np.complex128)
+        self.neighbours = NeighbourList(float(scene.table("neighbours")["skin"]))
 
-        self.hopper = Hopper.of(scene.data.get("hopper"))
-        segments = self._segments()
-        self.walls = self._build_walls(segments)
-        self.outlet_gap = self._measure_outlet_gap()
-        self.state = self._build_particles()
-        self.force_laws = self._build_force_laws()
+        built = build(scene, self.plugins, self.rng, placing)
+        self.hopper, self.walls, self.outlet_gap = built.hopper, built.walls, built.outlet_gap
+        self.state, self.mean_diameter = built.state, built.mean_diameter
+        self.force_laws = built.force_laws
         history = tuple(dict.fromkeys(c for law in self.force_laws for c in law.history))
         self.pairs = PairContacts(self.state, self.walls.disc_friction, history, self.dt)
         self.lines: LineContacts | None = None
@@ -112,175 +106,30 @@ class Simulation:
             )
         self._history = history
         self._sync_lines()
-        integ = dict(scene.table("integrator"))
-        self.integrator: Integrator = self.plugins.create(
-            "integrator", integ.pop("name"), integ, "integrator"
-        )
+        self.integrator: Integrator = built.integrator
         self.integrator.bind(self.state, self.dt)
-        self.sources: list[Source] = [
-            self.plugins.create("source", name, dict(p), f"sources.{name}")
-            for name, p in scene.plugin_tables("sources").items()
-        ]
-        self.observers: list[Observer] = [
-            self.plugins.create("observer", name, dict(p), f"observers.{name}")
-            for name, p in scene.plugin_tables("observers").items()
-        ] + list(observers or [])
+        self.sources: list[Source] = built.sources
+        self.observers: list[Observer] = built.observers + list(observers or [])
         st = scene.table("stability")
         self._check_trigger = Periodic(int(st["check_every"]))
         self._max_overlap_allowed = float(st["max_overlap"]) * self.mean_diameter
         self.preflight = self._preflight()
         # Past half the skin per step the neighbour list can miss contacts; below that, a
         # speed far beyond any fall over the scene's height means energy came from nowhere.
-        kinematic = 0.5 * self.skin / self.dt
+        kinematic = 0.5 * self.neighbours.skin / self.dt
         self._speed_limit = min(kinematic, 20.0 * max(self.preflight.speed, 0.05 * kinematic))
         for source in self.sources:
             source.bind(self)
-        self._dirty = True
+        self.neighbours.invalidate()
 
     # -- building -------------------------------------------------------------------------
-    def _segments(self) -> list[Segment]:
-        scene = self.scene
-        segments = self.hopper.segments() if self.hopper is not None else []
-        for k, seg in enumerate(scene.table("walls").get("segments", [])):
-            field = f"walls.segments[{k}]"
-            try:
-                a, b = complex(*seg["a"]), complex(*seg["b"])
-                side = complex(*seg["side"]) if "side" in seg else None
-            except (KeyError, TypeError) as exc:
-                raise SceneError(field, seg, "needs a = [x, y], b = [x, y]") from exc
-            if a == b:
-                raise SceneError(field, seg, "a and b coincide")
-            segments.append(Segment(a, b, side, seg.get("tag", f"segment{k}")))
-        return segments
-
-    def _build_walls(self, segments: list[Segment]) -> WallSet:
-        if not segments:
-            return WallSet()
-        params = {k: v for k, v in self.scene.table("walls").items() if k != "segments"}
-        model = self.plugins.create("wall_model", params.pop("model"), params, "walls")
-        return model.build(segments, self.rng, self.scene.d0)
-
-    def _measure_outlet_gap(self) -> float | None:
-        """The outlet as built: the narrowest gap between the walls' surfaces (a hopper's)."""
-        if self.hopper is None:
-            return None
-        w = self.walls
-        if len(w.disc_pos):
-            return outlet_gap(w.disc_pos, w.disc_diam)
-        return segment_gap(w.seg_a, w.seg_b)
-
     def mass_of(self, diameters: np.ndarray) -> np.ndarray:
-        """Masses by the scene's mass law: m(d0) * (d/d0)^3 (sphere) or ^2 (disc)."""
-        p = self.scene.table("particles")
-        exponent = 3.0 if p["mass_law"] == "sphere" else 2.0
-        return p["mass"] * (np.asarray(diameters) / self.scene.d0) ** exponent
+        """Masses by the scene's mass law (for particles a source inserts)."""
+        return masses(self.scene, diameters)
 
     def draw_diameters(self, count: int) -> np.ndarray:
-        """Diameters from the scene's distribution: d0, or Gaussian of relative width w
-        truncated at two widths (and at 0.1 d0)."""
-        p = self.scene.table("particles")
-        d0, w = self.scene.d0, p["width"]
-        d = np.full(count, d0)
-        if w > 0:
-            lo, hi = max(d0 * (1 - 2 * w), 0.1 * d0), d0 * (1 + 2 * w)
-            bad = np.ones(count, bool)
-            while bad.any():
-                d[bad] = d0 * (1.0 + w * self.rng.standard_normal(int(bad.sum())))
-                bad = (d < lo) | (d > hi)
-        return d
-
-    def _build_particles(self) -> ParticleState:
-        p = self.scene.table("particles")
-        if "positions" in p:
-            pos = np.array([complex(*xy) for xy in p["positions"]], np.complex128)
-            vel = np.array([complex(*v) for v in p.get("velocities", [[0, 0]] * len(pos))])
-            diam = np.asarray(p.get("diameters", [self.scene.d0] * len(pos)), float)
-            same = cKDTree(np.column_stack((pos.real, pos.imag))).query_pairs(0.0)
-            if same:
-                a, b = sorted(same)[0]
-                raise SceneError(
-                    "particles.positions",
-                    p["positions"][a],
-                    f"particles {a} and {b} are at the same place",
-                )
-        else:
-            count = p["count"]
-            d_min = max(1 - 2 * p["width"], 0.1) * self.scene.d0  # draw_diameters' lower cut
-            self._check_fill(count * 0.25 * math.pi * d_min**2, count)  # before drawing any
-            diam = self.draw_diameters(count)
-            self._check_fill(float(np.sum(0.25 * math.pi * diam**2)), count)
-            pos, diam = self._random_positions(diam)
-            vel = np.zeros(count, np.complex128)
-        capacity = int(1.25 * len(pos)) + 64
-        state = ParticleState(self.walls.disc_pos, self.walls.disc_diam, capacity)
-        state.insert(pos, diam, self.mass_of(diam), vel)
-        self.mean_diameter = float(diam.mean()) if len(diam) else self.scene.d0
-        state.acc[:] = self.gravity
-        return state
-
-    def _check_fill(self, needed: float, count: int) -> None:
-        """Refuse at once particles whose area ``needed`` random placement cannot fit."""
-        p, hopper = self.scene.table("particles"), self.hopper
-        if "region" in p:
-            x0, x1, y0, y1 = p["region"]
-            room = (x1 - x0) * (y1 - y0)
-        elif hopper is not None:  # the wedge inside the wall discs, above the outlet
-            wall_d = float(self.walls.disc_diam.max(initial=0.0))
-            room = hopper.area(2.0 * self.scene.d0, hopper.height, wall_d)
-        else:
-            return
-        if needed > FILL_LIMIT * room:
-            share = 100 * needed / room if room > 0 else math.inf
-            raise SceneError(
-                "particles.count",
-                count,
-                f"cannot fit: their area {needed:.4g} is {share:.0f} % of the {room:.4g} they "
-                f"may fill, and random placement fills at most {100 * FILL_LIMIT:.0f} %",
-            )
-
-    def _random_positions(self, diam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        p = self.scene.table("particles")
-        hopper = self.hopper
-        inside = None
-        if "region" in p:
-            box = tuple(float(v) for v in p["region"])
-        elif hopper is not None:
-            box = hopper.box(2.0 * self.scene.d0, hopper.height)
-            wall_d = float(self.walls.disc_diam.max(initial=0.0))
-            margin = 0.5 * float(diam.max(initial=0.0)) + wall_d + 0.05 * self.scene.d0
-            inside = hopper.interior(margin)
-        elif len(diam):
-            raise SceneError("particles.region", None, "needed when the scene has no hopper")
-        else:
-            return np.empty(0, np.complex128), diam
-        if len(self.walls.disc_pos) and inside is None:
-            existing = (self.walls.disc_pos, self.walls.disc_diam)
-        else:
-            existing = None
-        try:
-            return place_random(
-                self.rng,
-                diam,
-                box,
-                inside,
-                existing,
-                time_limit=PLACEMENT_TIME_LIMIT,
-                progress=self._placing,
-            )
-        except ValueError as exc:
-            raise SceneError("particles.count", len(diam), f"do not fit: {exc}") from None
-
-    def _build_force_laws(self) -> list[ForceLaw]:
-        laws = [
-            self.plugins.create("force_law", name, dict(params), f"forces.{name}")
-            for name, params in self.scene.plugin_tables("forces").items()
-        ]
-        for law in laws:
-            if law.phase not in PHASES:
-                raise SceneError(
-                    f"forces.{type(law).__name__}", law.phase, f"phase must be one of {PHASES}"
-                )
-        return sorted(laws, key=lambda law: PHASES.index(law.phase))
+        """Diameters from the scene's distribution, drawn from the run's generator."""
+        return draw_diameters(self.scene, self.rng, count)
 
     def _preflight(self) -> Preflight:
         s = self.state
@@ -318,7 +167,7 @@ class Simulation:
                 self.lines = LineContacts(a, b, f, self.scene.d0, self._history, self.dt)
             else:
                 self.lines.set_segments(a, b, f)
-        self._dirty = True
+        self.neighbours.invalidate()
 
     @property
     def line_walls(self) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -338,7 +187,7 @@ class Simulation:
         a = self.state.n
         ids = self.state.insert(np.asarray(pos), np.asarray(diam), self.mass_of(diam), vel)
         self.state.acc[a:] = self.gravity
-        self._dirty = True
+        self.neighbours.invalidate()
         self.emit(events.INSERTED, ids)
         return ids
 
@@ -353,8 +202,7 @@ class Simulation:
         s.alive[index] = False
         s.pos[index] = 3.0 * self.scene.d0 * ids + 1j * _PARK_Y
         s.vel[index] = 0.0
-        if len(self._ref) == s.n:
-            self._ref[index] = s.pos[index]
+        self.neighbours.parked(s, index)
         self.emit(events.DISCHARGED, ids, reason=reason)
         return ids
 
@@ -417,7 +265,7 @@ class Simulation:
         self.check_preflight()
         self._started = True
         if not self._resumed:  # a restored run already has its lists and forces
-            self._rebuild()
+            self.neighbours.rebuild(self.state, self.contact_groups)
             self._compute_forces()
         for observer in self.observers:
             observer.start(self)
@@ -442,29 +290,15 @@ class Simulation:
             self._run_tick = None
 
     def _advance(self, k: int) -> None:
-        state, dt, integrator = self.state, self.dt, self.integrator
+        state, dt, integrator, neighbours = self.state, self.dt, self.integrator, self.neighbours
         self._particle_steps += k * state.n_alive
         for _ in range(k):
             integrator.before_forces(state, dt)
-            if self._dirty or self._moved_too_far():
-                self._rebuild()
+            if neighbours.needs_rebuild(state):
+                neighbours.rebuild(state, self.contact_groups)
             self._compute_forces()
             integrator.after_forces(state, dt)
         self.step += k
-
-    def _moved_too_far(self) -> bool:
-        if self.state.n == 0:
-            return False
-        return bool(np.abs(self.state.pos - self._ref).max() > 0.5 * self.skin)
-
-    def _rebuild(self) -> None:
-        state = self.state
-        state.compact()
-        for group in self.contact_groups:
-            group.rebuild(state, self.skin)
-        self._ref = state.pos.copy()
-        self._dirty = False
-        self.rebuilds += 1
 
     def _compute_forces(self) -> None:
         state = self.state
@@ -568,6 +402,43 @@ class Simulation:
         checkpoint.restore(sim, meta, arrays)
         return sim
 
+    def checkpoint_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """The run's own part of a checkpoint: step, overlaps, event counters and log digest,
+        the line walls present and the generator's state."""
+        meta = {
+            "step": self.step,
+            "max_overlap": self.max_overlap,
+            "window_overlap": self._window_overlap,
+            "event_counts": dict(self.event_counts),
+            "next_event_id": self._next_event_id,
+            "log_digest": self.log_digest,
+            "line_tags": list(self._line_segments),
+            "rng": self.rng.bit_generator.state,
+        }
+        arrays = {}
+        for tag, (a, b, f) in self._line_segments.items():
+            arrays[f"lines.{tag}.a"], arrays[f"lines.{tag}.b"], arrays[f"lines.{tag}.f"] = a, b, f
+        return meta, arrays
+
+    def restore_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        """Inverse of ``checkpoint_state``; the run then continues as a resumed one."""
+        self._line_segments = {
+            tag: (arrays[f"lines.{tag}.a"], arrays[f"lines.{tag}.b"], arrays[f"lines.{tag}.f"])
+            for tag in meta["line_tags"]
+        }
+        self._sync_lines()
+        self.step = int(meta["step"])
+        self.max_overlap = float(meta["max_overlap"])
+        self._window_overlap = float(meta["window_overlap"])
+        lifecycle = (events.RUN_STARTED, events.RUN_ENDED)  # counted afresh by each segment
+        self.event_counts.update(
+            {k: v for k, v in meta["event_counts"].items() if k not in lifecycle}
+        )
+        self._next_event_id = int(meta["next_event_id"])
+        self.log_digest = str(meta["log_digest"])
+        self.rng.bit_generator.state = meta["rng"]
+        self._resumed = True
+
     # -- the end -----------------------------------------------------------------------------
     def current_overlap(self) -> float:
         """The largest overlap among the contacts as of the last force evaluation."""
@@ -601,7 +472,7 @@ class Simulation:
             "particles_inserted": self.event_counts[events.INSERTED],
             "max_overlap_ratio": max_overlap / self.mean_diameter,
             "outlet_gap": self.outlet_gap,
-            "neighbour_rebuilds": self.rebuilds,
+            "neighbour_rebuilds": self.neighbours.rebuilds,
             "integrator": self.scene.table("integrator")["name"],
             "force_laws": [type(law).__name__ for law in self.force_laws],
             "state_sha256": self.state_sha256(),

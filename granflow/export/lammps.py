@@ -447,7 +447,7 @@ def export_lammps(
         lines.append(f"group walls type {_ranges(wall_types)}")
     lines += [
         "",
-        f"neighbor {_num(sim.skin)} bin",
+        f"neighbor {_num(sim.neighbours.skin)} bin",
         "neigh_modify delay 0 every 1 check yes"
         + (" exclude group walls walls" if wall_types else ""),
         "pair_style granular",
