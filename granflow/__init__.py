@@ -19,7 +19,7 @@ from .interfaces import (  # noqa: E402
     WallModel,
     WallSet,
 )
-from .plugins import PluginManager, default_manager, register_plugin  # noqa: E402
+from .plugins import PluginManager, default_manager  # noqa: E402
 from .scene import Scene  # noqa: E402
 from .simulation import Simulation  # noqa: E402
 from .triggers import After, And, At, Or, Periodic  # noqa: E402
@@ -56,5 +56,4 @@ __all__ = [
     "default_manager",
     "hookimpl",
     "load_scene",
-    "register_plugin",
 ]

@@ -42,8 +42,6 @@ class ContactBatch:
       ``history``: the per-contact columns the scene's force laws declared.
     """
 
-    kind = "contacts"
-
     def __init__(self, history_columns: tuple[str, ...], dt: float) -> None:
         self.history_columns = history_columns
         self.dt = dt
@@ -59,6 +57,8 @@ class ContactBatch:
         self.m_eff = empty
         self.d_i = empty
         self.d_j = empty
+        self.xi = empty  # geometry of the last update: none yet
+        self.touch = np.empty(0, bool)
         self.incidence = Incidence(np.empty(0, np.intp), None, 0)
         for name in self.history_columns:
             self.history[name] = np.empty(0)
@@ -139,8 +139,6 @@ class ContactBatch:
 
 class PairContacts(ContactBatch):
     """Free particle against free particle or fixed wall disc."""
-
-    kind = "pairs"
 
     def __init__(
         self, state: ParticleState, wall_friction: np.ndarray, history: tuple[str, ...], dt: float
@@ -230,8 +228,6 @@ class PairContacts(ContactBatch):
 class LineContacts(ContactBatch):
     """Free particle against an exact wall segment: the partner is a virtual disc of
     diameter d0 and infinite mass at the contact point."""
-
-    kind = "lines"
 
     def __init__(
         self,

@@ -199,8 +199,3 @@ def _one_line(exc: BaseException) -> str:
 def default_manager() -> PluginManager:
     """The process-wide manager with every installed plugin loaded."""
     return PluginManager()
-
-
-def register_plugin(plugin: object, name: str | None = None) -> None:
-    """Register a plugin (module or object with hookimpls) with the default manager."""
-    default_manager().register(plugin, name=name)

@@ -181,10 +181,6 @@ class Scene:
 
     # -- construction -------------------------------------------------------------------
     @classmethod
-    def from_toml(cls, text: str, source: str = "<scene>") -> Scene:
-        return cls(parse_toml(text, source))
-
-    @classmethod
     def load(
         cls,
         name_or_path: str | Path,
@@ -220,10 +216,6 @@ class Scene:
     def table(self, name: str) -> dict[str, Any]:
         """A top-level table (empty if absent)."""
         return self.data.get(name, {})
-
-    def plugin_tables(self, section: str) -> dict[str, dict[str, Any]]:
-        """``[section.NAME]`` tables in file order (forces, sources, observers)."""
-        return self.table(section)
 
     # -- validation ---------------------------------------------------------------------
     def _validate(self) -> None:

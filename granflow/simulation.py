@@ -443,7 +443,7 @@ class Simulation:
     def current_overlap(self) -> float:
         """The largest overlap among the contacts as of the last force evaluation."""
         return max(
-            (float(g.xi.max()) for g in self.contact_groups if g.size and hasattr(g, "xi")),
+            (float(g.xi.max()) for g in self.contact_groups if len(g.xi)),
             default=0.0,
         )
 

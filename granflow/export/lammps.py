@@ -185,7 +185,7 @@ def lammps_types(sim: Simulation, kn_tolerance: float = DEFAULT_KN_TOLERANCE) ->
 
 
 def _model(sim: Simulation) -> _Model:
-    names = list(sim.scene.plugin_tables("forces"))
+    names = list(sim.scene.table("forces"))
     registry = sim.plugins.registry("force_law")
 
     def name_of(law: object) -> str:
@@ -229,7 +229,7 @@ def _model(sim: Simulation) -> _Model:
 
 
 def _outlets(sim: Simulation) -> list[_Outlet]:
-    names = list(sim.scene.plugin_tables("sources"))
+    names = list(sim.scene.table("sources"))
     outlets = []
     for name, source in zip(names, sim.sources, strict=False):
         qual = _qualname(source)
