@@ -230,7 +230,6 @@ class Simulation:
             source.on_event(self, event)
         for observer in self.observers:
             observer.on_event(self, event)
-        self.plugins.hook.granflow_event(simulation=self, event=event)
 
     def publish(self, topic: str, values: dict[str, Any]) -> None:
         """Hand a measurement (name -> number or array) to every observer, so that recorders
@@ -269,7 +268,6 @@ class Simulation:
             self._compute_forces()
         for observer in self.observers:
             observer.start(self)
-        self.plugins.hook.granflow_run_started(simulation=self)
         self.emit(events.RUN_STARTED, resumed=self._resumed)
         self._service(sources=not self._resumed)
 
@@ -492,6 +490,5 @@ class Simulation:
             summary = self.summary()
             for observer in self.observers:
                 observer.end(self, summary)
-            self.plugins.hook.granflow_run_ended(simulation=self, summary=summary)
             self._finished = summary
         return self._finished

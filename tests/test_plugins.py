@@ -118,28 +118,17 @@ def test_a_name_provided_twice_is_refused() -> None:
         manager.registry("force_law")
 
 
-def test_run_level_hooks_are_called() -> None:
-    seen: list[str] = []
+def test_observers_are_the_one_channel_for_watching_a_run() -> None:
+    """There are no run-level notification hooks: a plugin that implements one is refused
+    as a hook granflow does not know, naming it."""
 
     class Listener:
         @granflow.hookimpl
-        def granflow_run_started(self, simulation) -> None:
-            seen.append("started")
+        def granflow_run_started(self, simulation) -> None:  # noqa: ANN001
+            pass
 
-        @granflow.hookimpl
-        def granflow_event(self, simulation, event) -> None:
-            seen.append(event.type)
-
-        @granflow.hookimpl
-        def granflow_run_ended(self, simulation, summary) -> None:
-            seen.append(f"ended:{summary['steps']}")
-
-    manager = PluginManager()
-    manager.register(Listener())
-    sim = granflow.Simulation(granflow.load_scene("two_discs"), plugins=manager)
-    sim.run(10)
-    sim.finish()
-    assert seen == ["started", "run_started", "run_ended", "ended:10"]
+    with pytest.raises(PluginError, match="granflow_run_started"):
+        PluginManager().register(Listener())
 
 
 @pytest.mark.parametrize("attr", ["StictionPlugin", "INSTANCE"])
