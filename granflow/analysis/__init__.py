@@ -14,6 +14,7 @@ _WHERE = {
     "density": [
         "BOX",
         "N_AVG",
+        "AxisColumn",
         "BoxGrid",
         "DensityAccumulator",
         "DensitySeries",

@@ -193,6 +193,39 @@ class GaussianField:
 
 
 # -- averaging over windows of frames -------------------------------------------------------
+@dataclass(frozen=True)
+class AxisColumn:
+    """The paper's column of boxes on the hopper axis: boxes of side ``box`` from just above
+    the outlet up to ``top``, one of them (``probe_row``) centred ``probe_height`` above the
+    outlet (the probe of Fig. 3). The one definition that the density observer, the analysis
+    of recorded frames and the figures all use."""
+
+    box: float = BOX
+    probe_height: float = 6.0
+    top: float = 60.0
+
+    @classmethod
+    def of_scene(cls, scene: dict) -> AxisColumn:
+        """The column a scene's ``[observers.density]`` table sets (the paper's without one)."""
+        table = scene.get("observers", {}).get("density", {})
+        keys = ("box", "probe_height", "top")
+        return cls(**{k: float(table[k]) for k in keys if k in table})
+
+    @property
+    def probe_row(self) -> int:
+        """Index of the probe box, counted from the lowest box."""
+        return int(np.floor((self.probe_height - self.box / 2) / self.box))
+
+    def grid(self) -> BoxGrid:
+        """The boxes, lowest first."""
+        y_lo = self.probe_height - self.box / 2 - self.probe_row * self.box
+        return BoxGrid.axis(y_lo, self.top, self.box)
+
+    def heights(self, n: int) -> np.ndarray:
+        """Centre heights of the ``n`` lowest boxes."""
+        return self.probe_height + self.box * (np.arange(n) - self.probe_row)
+
+
 class WindowMean:
     """Means of fields over windows of ``n_avg`` consecutive frames, one every ``stride`` frames.
 

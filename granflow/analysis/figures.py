@@ -57,7 +57,7 @@ def analysis_figures(analysis: Analysis, out_dir: Path) -> list[Path]:
 
     if len(a.get("density_axis", [])):
         t, axis = a["density_t"], a["density_axis"]
-        height = 6.0 + 1.56 * (np.arange(axis.shape[1]) - 3)
+        height = a["density_heights"]
         start = (r.get("steady_window_s") or [t[0]])[0]
         zoom = (t >= start + 1.0) & (t <= start + 5.0)  # four seconds of steady flow
         fig, axes = plt.subplots(2, 1, figsize=(9, 5.6))

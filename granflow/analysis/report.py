@@ -17,7 +17,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..record.model import Frame, RunInfo, Statistics
-from .density import BOX, BoxGrid, WindowMean
+from .density import BOX, AxisColumn, WindowMean
 from .discharge import discharge_rate
 from .spectrum import (
     crossing_rate,
@@ -49,7 +49,9 @@ class Analysis:
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def _density(record: Record, frames: list[Frame], dt: float) -> tuple[dict, dict]:
+def _density(
+    record: Record, frames: list[Frame], dt: float, column: AxisColumn
+) -> tuple[dict, dict]:
     """Probe series and space-time column: published windows if any, else from frames."""
     published = record.measurements("density")
     if published:
@@ -65,7 +67,7 @@ def _density(record: Record, frames: list[Frame], dt: float) -> tuple[dict, dict
         return {"density_source": "none"}, {}
     frame_dt = frames[1].t - frames[0].t
     per_window = max(1, round(100 * dt / frame_dt))
-    grid = BoxGrid.axis(6.0 - BOX / 2 - 3 * BOX, 60.0, BOX)
+    grid = column.grid()
     window = WindowMean(per_window)
     for frame in frames:
         window.add(grid.counts(frame.pos))
@@ -75,13 +77,14 @@ def _density(record: Record, frames: list[Frame], dt: float) -> tuple[dict, dict
     return {"density_source": source}, {
         "density_t": t,
         "density_axis": axis,
-        "density_probe": axis[:, 3] if len(axis) else axis,
+        "density_probe": axis[:, column.probe_row] if len(axis) else axis,
     }
 
 
-def _probe_speed(frames: list[Frame]) -> float:
-    """Mean speed of the particles in the probe region (6 d0 above the outlet)."""
-    speeds = [np.abs(f.vel[np.abs(f.pos - 6j) < 2 * BOX]) for f in frames]
+def _probe_speed(frames: list[Frame], column: AxisColumn) -> float:
+    """Mean speed of the particles around the probe box (6 d0 above the outlet)."""
+    centre = 1j * column.probe_height
+    speeds = [np.abs(f.vel[np.abs(f.pos - centre) < 2 * column.box]) for f in frames]
     joined = np.concatenate(speeds) if speeds else np.empty(0)
     return float(joined.mean()) if joined.size else float("nan")
 
@@ -199,7 +202,10 @@ def analyze(record: Record) -> Analysis:
     result.arrays["stagnant_ids"] = np.asarray(stagnant, np.int64)
     r["stagnant_window_s"] = window
 
-    density_info, density_arrays = _density(record, frames, dt)
+    column = AxisColumn.of_scene(scene)
+    density_info, density_arrays = _density(record, frames, dt, column)
+    if "density_axis" in density_arrays:
+        density_arrays["density_heights"] = column.heights(density_arrays["density_axis"].shape[1])
     r.update(density_info)
     result.arrays.update(density_arrays)
     # the steady flow: after the initial fall and fill (10 % discharged) and, in a hopper that
@@ -216,12 +222,13 @@ def analyze(record: Record) -> Analysis:
         r["density_probe_var"] = float(np.var(probe[steady]))
     axis = density_arrays.get("density_axis", np.empty((0, 0)))
     if steady.sum() > 64 and axis.shape[1] >= 9:
-        heights = 6.0 + BOX * (np.arange(9) - 3)
+        heights = column.heights(9)
         v, lag = wave_speed(t_density[steady], heights, axis[steady][:, :9])
         r["wave_speed"] = v  # d0/s, > 0: density fluctuations travel upwards
         r["wave_lag_per_box_s"] = lag
         r["axis_flow_speed"] = _axis_flow(frames, steady_window)  # < 0: material moves down
-    speed = _probe_speed([f for f in frames if steady_window[0] <= f.t <= steady_window[1]])
+    steady_frames = [f for f in frames if steady_window[0] <= f.t <= steady_window[1]]
+    speed = _probe_speed(steady_frames, column)
     r["probe_speed"] = speed
     spec_info, spec_arrays = _spectrum(
         t_density[steady],

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from granflow import Event, Observer, Simulation
-from granflow.analysis import BOX, BoxGrid, WindowMean
+from granflow.analysis import BOX, AxisColumn, WindowMean
 from granflow.errors import require
 from granflow.events import DISCHARGED
 from granflow.io import atomic_write
@@ -42,10 +42,9 @@ class DensityProbe(Observer):
     ) -> None:
         require(n_avg % sample_every == 0, "sample_every", sample_every, "must divide n_avg")
         require(top > probe_height > 0, "top", top, "must exceed probe_height > 0")
-        below = int(np.floor((probe_height - box / 2) / box))  # whole boxes below the probe
-        y_lo = probe_height - box / 2 - below * box
-        self.grid = BoxGrid.axis(y_lo, top, box)
-        self.probe_row = below
+        column = AxisColumn(box, probe_height, top)
+        self.grid = column.grid()
+        self.probe_row = column.probe_row
         self.n_avg = n_avg
         self.sample_every = sample_every
         self.window = WindowMean(n_avg // sample_every)
