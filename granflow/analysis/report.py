@@ -27,7 +27,7 @@ from .spectrum import (
     shot_noise_spectrum,
 )
 from .stagnant import stagnant_ids
-from .waves import wave_speed
+from .waves import wave_speed, wave_split
 
 BEVERLOO_K = 1.5  # the usual k of (D - k d) in the 2D Beverloo law
 
@@ -226,7 +226,19 @@ def analyze(record: Record) -> Analysis:
         v, lag = wave_speed(t_density[steady], heights, axis[steady][:, :9])
         r["wave_speed"] = v  # d0/s, > 0: density fluctuations travel upwards
         r["wave_lag_per_box_s"] = lag
-        r["axis_flow_speed"] = _axis_flow(frames, steady_window)  # < 0: material moves down
+        r["axis_flow_speed"] = flow = _axis_flow(frames, steady_window)  # < 0: moving down
+        if math.isfinite(flow) and flow != 0:
+            # waves at the material's speed alias in k above |v| / (2 box): fit below that
+            f_max = abs(flow) / (2 * column.box)
+            split = wave_split(
+                t_density[steady], density_arrays["density_heights"], axis[steady], f_max=f_max
+            )
+            r.update(
+                wave_up_fraction=split.up_fraction,  # share of k-omega power moving up
+                wave_up_speed=split.up_speed,
+                wave_down_speed=split.down_speed,
+                wave_split_f_max_hz=f_max,
+            )
     steady_frames = [f for f in frames if steady_window[0] <= f.t <= steady_window[1]]
     speed = _probe_speed(steady_frames, column)
     r["probe_speed"] = speed
