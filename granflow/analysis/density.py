@@ -117,7 +117,7 @@ class BoxGrid:
         frame: np.ndarray | None = None,
         n_frames: int | None = None,
     ) -> np.ndarray:
-        """Particle centres per box: (ny, nx), or (n_frames, ny, nx) for labelled ``frame``s.
+        """Particle centres per box: (ny, nx), or (n_frames, ny, nx) with ``frame`` labels.
 
         With ``frame`` (one frame index per position) many frames are counted in one pass.
         """
@@ -278,7 +278,7 @@ class WindowMean:
 
 @dataclass(frozen=True)
 class DensitySeries:
-    """Window-averaged density fields: ``values`` (n_windows, *field shape) at frame ``frames``."""
+    """Window-averaged density fields: ``values`` ``(n_windows, *field_shape)`` at ``frames``."""
 
     values: np.ndarray
     frames: np.ndarray
