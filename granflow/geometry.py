@@ -17,7 +17,19 @@ from .interfaces import Segment
 class Hopper:
     """A wedge hopper: full opening angle ``theta`` (degrees) between its walls, a gap
     ``outlet`` between their lower ends at y = 0, walls rising to y = ``height``. Placement,
-    the outlet gate and the refill all ask this one object about the wedge."""
+    the outlet gate and the refill all ask this one object about the wedge.
+
+    A 90-degree hopper with an outlet of 4 widens by 2 at every unit of height:
+
+    >>> hopper = Hopper(theta=90.0, outlet=4.0, height=10.0)
+    >>> round(hopper.half_width(3.0), 9)
+    5.0
+    >>> inside = hopper.interior(margin=0.5)
+    >>> inside(np.array([0.0 + 1.0j, 2.9 + 1.0j, 0.0 - 0.1j])).tolist()
+    [True, False, False]
+    >>> round(hopper.area(0.0, 2.0), 9)  # a trapezium of widths 4 and 8
+    12.0
+    """
 
     theta: float
     outlet: float

@@ -6,6 +6,25 @@ keys declare theirs in tables (``granflow.scene``); a plugin declares its constr
 parameters with ``@declare`` on ``__init__``, whose signature keeps the defaults. The same
 declarations convert what a scene or ``--set`` gives, refuse what does not fit with an error
 naming the field, and fill ``granflow plugins NAME``.
+
+A converter returns the value in its declared type, or raises ValueError saying why not; a
+``Param`` names the field in a SceneError:
+
+>>> integer(low=1)(1e4)
+10000
+>>> array_of(real, length=2)([0, 1.5])
+[0.0, 1.5]
+>>> one_of("hertz", "hooke")("hooke")
+'hooke'
+>>> positive_real(0)
+Traceback (most recent call last):
+ValueError: must be a real > 0
+>>> dt = Param(positive_real, "time step", unit="s", default=2e-4)
+>>> dt.apply("run.dt", -1e-4)
+Traceback (most recent call last):
+granflow.errors.SceneError: run.dt = -0.0001: must be a real > 0
+>>> dt.describe("dt")
+'dt [s]: real > 0, default 0.0002. time step'
 """
 
 from __future__ import annotations
@@ -295,6 +314,18 @@ def declare(**params: Param) -> Callable[[Callable[..., None]], Callable[..., No
     Every named parameter of the signature must be declared. The wrapped ``__init__``
     receives converted values, and a bad one raises SceneError naming the parameter, both
     when a scene builds the plugin and when Python code calls the constructor.
+
+    >>> class Spring:
+    ...     @declare(k=Param(positive_real, "stiffness", unit="N/m"))
+    ...     def __init__(self, k=1.0):
+    ...         self.k = k
+    >>> Spring(k=2).k
+    2.0
+    >>> Spring(k=0)
+    Traceback (most recent call last):
+    granflow.errors.SceneError: k = 0: must be a real > 0
+    >>> describe_all(parameters_of(Spring))
+    ['k [N/m]: real > 0, default 1.0. stiffness']
     """
 
     def wrap(init: Callable[..., None]) -> Callable[..., None]:

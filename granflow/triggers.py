@@ -3,6 +3,17 @@
 Each trigger answers ``next_step(step)``: the first step >= ``step`` at which it fires, or
 ``None`` if never. The loop advances straight to the nearest one, so a trigger costs nothing
 on the steps in between (the pattern of HOOMD-blue's triggers and OpenMM's reporters).
+Triggers combine with ``|`` (either fires) and ``&`` (both fire at the same step):
+
+>>> every_100 = Periodic(100, phase=50)
+>>> every_100.next_step(51), every_100(150)
+(150, True)
+>>> (every_100 | At([7, 120])).next_step(8)
+50
+>>> (Periodic(4) & Periodic(6)).next_step(1)
+12
+>>> print(At([3]).next_step(4))
+None
 """
 
 from __future__ import annotations
@@ -100,7 +111,11 @@ class And(Trigger):
 
 
 def periodic_or_at(every: int | None = None, at: Iterable[int] | None = None) -> Trigger:
-    """The trigger a scene's ``every = k`` and/or ``at = [...]`` keys describe."""
+    """The trigger a scene's ``every = k`` and/or ``at = [...]`` keys describe.
+
+    >>> periodic_or_at(every=1000, at=[10])
+    Or(triggers=(Periodic(period=1000, phase=0), At(steps=(10,))))
+    """
     parts: list[Trigger] = []
     if every:
         parts.append(Periodic(int(every)))

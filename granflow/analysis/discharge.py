@@ -14,6 +14,13 @@ def cumulative_outflow(
     """Cumulative number discharged N(t), as (times, N): at the sorted events, or on ``t``.
 
     ``counts`` gives the particles per event (one event may discharge several); default 1.
+    Events need not come sorted; on a grid ``t``, N counts the events at or before each time:
+
+    >>> times, n = cumulative_outflow([0.3, 0.1, 0.2], counts=[1, 2, 1])
+    >>> times.tolist(), n.tolist()
+    ([0.1, 0.2, 0.3], [2.0, 3.0, 4.0])
+    >>> cumulative_outflow([0.3, 0.1, 0.2], t=[0.0, 0.2, 1.0])[1].tolist()
+    [0.0, 2.0, 3.0]
     """
     times = np.asarray(event_times, float).ravel()
     order = np.argsort(times, kind="stable")
@@ -63,6 +70,11 @@ def discharge_rate(
 
     Residuals of N(t) are a random walk, not independent, so the fit's own error would be far
     too small; for increments of variance D per unit time the slope's variance is 6 D / (5 T).
+    A particle every 10 ms is a rate of 100 per second, and far more regular than Poisson:
+
+    >>> fit = discharge_rate(np.arange(1, 1001) * 0.01)
+    >>> round(fit.rate), fit.fano < 0.01
+    (100, True)
     """
     times, total = cumulative_outflow(event_times, counts)
     if times.size < 2:
@@ -133,6 +145,12 @@ def fit_beverloo(
     """Fit C and k of the 2D Beverloo law to (D, W) pairs (weighted by ``rate_err`` if given).
 
     Starts from the straight line W^(2/3) = (C rho sqrt g)^(2/3) (D - k d), then least squares.
+    On rates the law itself gives, the fit returns its constants:
+
+    >>> D = np.array([4.0, 6.0, 8.0, 10.0])
+    >>> fit = fit_beverloo(D, beverloo(D, C=0.6, k=1.5))
+    >>> round(fit.C, 6), round(fit.k, 6)
+    (0.6, 1.5)
     """
     D = np.asarray(outlet, float).ravel()
     W = np.asarray(rate, float).ravel()
