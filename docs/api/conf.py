@@ -6,7 +6,14 @@ top-level packages and ``autosummary`` walks every module below them, so a modul
 appears without editing these files.
 """
 
+import shutil
+from pathlib import Path
+
 import granflow
+
+# autosummary writes a page per module into _generated; it starts empty on every build, so that
+# a module removed or moved leaves no stale page behind.
+shutil.rmtree(Path(__file__).parent / "_generated", ignore_errors=True)
 
 project = "granflow"
 author = "granflow contributors"
