@@ -29,9 +29,6 @@ autosummary_generate = True
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
 autodoc_default_options = {"show-inheritance": True}
-# ``python -m granflow`` runs the command line when imported; autosummary imports every module
-# it lists, so that one is stood in for by a mock and left out of the reference.
-autosummary_mock_imports = ["granflow.__main__"]
 
 html_theme = "alabaster"
 html_title = f"granflow {release} API reference"
@@ -46,7 +43,6 @@ PENDING_DOCSTRING_FIXES = {
         ("|F_lammps / F_granflow - 1|", "``|F_lammps / F_granflow - 1|``")
     ],
     "granflow.record.rerun_log.particle_colors": [("speed |v|", "speed ``|v|``")],
-    "granflow_builtins.forces.Cundall": [("``mu`` |F_n|", "``mu`` ``|F_n|``")],
     "granflow_builtins.record_rerun.RerunRecorder": [("(|v| over", "(``|v|`` over")],
 }
 

@@ -51,7 +51,7 @@ class WaveSplit:
 
     ``up_fraction``: the share of power at phase speeds against the flow (upwards);
     ``up_speed`` (> 0) and ``down_speed`` (< 0): the typical phase speed of each part, the
-    power-weighted mean |f| over the power-weighted mean |k| (d0/s)."""
+    power-weighted mean ``|f|`` over the power-weighted mean ``|k|`` (d0/s)."""
 
     up_fraction: float
     up_speed: float

@@ -101,7 +101,7 @@ class Cundall(ForceLaw):
     A spring of stiffness ``k_s`` (force / length) is created when a contact begins and
     stretched by the tangential displacement, delta_s += v_t dt; it is removed when the
     contact ends. The tangential force (this spring plus every tangential law before it)
-    is capped at ``mu`` |F_n|, the sign taken from the sum; at the cap the spring is
+    is capped at ``mu`` ``|F_n|``, the sign taken from the sum; at the cap the spring is
     rescaled to match the capped force. In 2D the spring is one scalar along the current
     tangent, so keeping it on the tangent needs no rotation.
     """
