@@ -348,7 +348,11 @@ def _analyze(args: argparse.Namespace) -> int:
             "analysing what was recovered",
             file=sys.stderr,
         )
-    for path in write(analyze(record), out):
+    analysis = analyze(record)
+    warning = analysis.results.get("measurement_warning")
+    if warning:
+        print(f"granflow: warning: {warning}", file=sys.stderr)
+    for path in write(analysis, out):
         print(f"wrote {path}")
     return 0
 

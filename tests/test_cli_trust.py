@@ -175,3 +175,22 @@ def test_plugins_name_lists_each_parameter(capsys: pytest.CaptureFixture[str]) -
     assert capsys.readouterr().out.count("frames_every") == 1  # an observer and a recorder
     assert main(["plugins", "nope"]) == 2
     _one_error_line(capsys, "'nope'", "hertz")
+
+
+def test_analyze_says_when_the_density_is_not_the_observers(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A record without the density observer: a warning on stderr and in the JSON, and no
+    spectrum slope from frames; with the observer, neither."""
+    for observer, warned in ((False, True), (True, False)):
+        out = tmp_path / f"run{observer}"
+        extra = ["--set", "observers.density={}"] if observer else []
+        assert main(["run", *TINY, "--steps", "300", *extra, "--out", str(out)]) == 0
+        capsys.readouterr()
+        assert main(["analyze", str(out / "run.mcap")]) == 0
+        err = capsys.readouterr().err
+        results = json.loads((out / "analysis" / "analysis.json").read_text())
+        assert ("no density observer" in err) is warned
+        assert ("measurement_warning" in results) is warned
+        if warned:
+            assert results["spectrum_slope"] is None

@@ -23,6 +23,14 @@ def analysis_figures(analysis: Analysis, out_dir: Path) -> list[Path]:
     def save(fig: plt.Figure, name: str) -> None:
         path = Path(out_dir) / name
         fig.tight_layout()
+        if r.get("measurement_warning"):  # on every figure, not only in the JSON
+            fig.text(
+                0.005,
+                0.005,
+                "density from recorded frames, not the density observer",
+                fontsize=7,
+                color="firebrick",
+            )
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)

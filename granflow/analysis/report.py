@@ -204,6 +204,13 @@ def analyze(record: Record) -> Analysis:
 
     column = AxisColumn.of_scene(scene)
     density_info, density_arrays = _density(record, frames, dt, column)
+    observed = density_info["density_source"].startswith("density observer")
+    if not observed:
+        r["measurement_warning"] = (
+            "the record has no density observer: densities come from "
+            f"{density_info['density_source']}, not the paper's 100-step means, and no "
+            "spectrum slope is reported from them"
+        )
     if "density_axis" in density_arrays:
         density_arrays["density_heights"] = column.heights(density_arrays["density_axis"].shape[1])
     r.update(density_info)
@@ -250,6 +257,12 @@ def analyze(record: Record) -> Analysis:
         dt,
         int(scene["scene"].get("seed", 0)),
     )
+    if not observed and spec_info.get("spectrum_slope") is not None:
+        spec_info.update(
+            spectrum_slope=None,
+            spectrum_slope_err=None,
+            spectrum_note="no slope from recorded frames: run with the density observer",
+        )
     r.update(spec_info)
     result.arrays.update(spec_arrays)
     if frames:
