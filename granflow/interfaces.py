@@ -1,6 +1,6 @@
 """The base classes the five kinds of plugin implement.
 
-Every built-in (``granflow_builtins``) and every user plugin subclasses one of these and is
+Every built-in and every user plugin subclasses one of these and is
 published by a hook in ``granflow.hookspec``. Hot-path methods receive whole arrays.
 """
 
@@ -17,6 +17,7 @@ from .triggers import Trigger
 if TYPE_CHECKING:
     from .contacts import ContactBatch
     from .events import Event
+    from .export.lammps_model import Evaporate, FrozenDiscs, LammpsContact
     from .simulation import Simulation
     from .state import ParticleState
 
@@ -46,6 +47,10 @@ class ForceLaw:
     def damping_rate(self) -> float:
         """Largest velocity-damping rate (1/s) the law adds; explicit schemes need it small."""
         return 0.0
+
+    def lammps(self) -> LammpsContact | None:
+        """This law's share of a LAMMPS ``pair_style granular`` model; None: it has none."""
+        return None
 
 
 @dataclass(frozen=True)
@@ -80,6 +85,10 @@ class WallModel:
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
         raise NotImplementedError
 
+    def lammps(self, walls: WallSet) -> FrozenDiscs | None:
+        """``walls`` (as this model built them) as LAMMPS atoms; None: no LAMMPS equivalent."""
+        return None
+
 
 class Integrator:
     """Advances positions and velocities around one force evaluation.
@@ -110,6 +119,10 @@ class Integrator:
     def restore_state(self, saved: dict[str, Any]) -> None:
         """Inverse of ``checkpoint_state``."""
 
+    def lammps(self) -> str | None:
+        """Style of the LAMMPS fix that integrates as this does ("nve"); None: there is none."""
+        return None
+
 
 class Source:
     """Inserts or removes particles (sources and sinks) at the steps its trigger names."""
@@ -131,6 +144,10 @@ class Source:
 
     def restore_state(self, saved: dict[str, Any]) -> None:
         """Inverse of ``checkpoint_state``."""
+
+    def lammps(self) -> Evaporate | None:
+        """This sink as a LAMMPS deletion of fallen particles; None: no LAMMPS equivalent."""
+        return None
 
 
 class Observer:

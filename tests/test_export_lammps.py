@@ -247,7 +247,7 @@ def test_export_mid_run_keeps_ids_and_velocities(small_hopper, tmp_path):
         ({"sources.outlet.opens_at": 0.5}, "sources.outlet.opens_at"),
         ({"sources.refill": {"every": 100}}, "sources.refill"),
         ({"integrator.name": "gear5"}, "integrator.name"),
-        ({"forces.normal_dashpot.gamma": 0.0}, "forces.viscous_shear.gamma_s"),
+        ({"forces.normal_dashpot.gamma": 0.0}, "forces.viscous_shear"),
         ({"forces.hooke": {"k": 1000.0}}, "forces.hooke"),
     ],
 )
@@ -261,7 +261,7 @@ def test_unexpressible_scenes_raise(small_hopper, tmp_path, overrides, field):
 
 def test_line_walls_raise(tmp_path):
     sim = granflow.Simulation(granflow.load_scene("slope"))
-    with pytest.raises(SceneError, match="line walls"):
+    with pytest.raises(SceneError, match="LineWall has no LAMMPS equivalent"):
         write_lammps(sim, tmp_path)
 
 

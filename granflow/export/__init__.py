@@ -8,11 +8,25 @@ from .lammps import (
     lammps_types,
     write_lammps,
 )
+from .lammps_model import (
+    Evaporate,
+    FrozenDiscs,
+    LammpsContact,
+    NormalModel,
+    NotExpressible,
+    TangentialSpring,
+)
 
 __all__ = [
     "AtomType",
+    "Evaporate",
+    "FrozenDiscs",
+    "LammpsContact",
     "LammpsExportInfo",
     "LammpsTypes",
+    "NormalModel",
+    "NotExpressible",
+    "TangentialSpring",
     "export_lammps",
     "lammps_types",
     "write_lammps",

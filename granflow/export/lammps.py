@@ -25,9 +25,16 @@ diameters, masses and velocities) and translates the paper's force model into
 - Outlets: ``fix evaporate`` deletes the free particles below ``below`` every
   ``delete_every`` steps (the outlet's own ``every`` by default), and once more after the run.
 
-Scenes that LAMMPS cannot express in this way raise ``SceneError``: exact line walls (also an
-outlet gate), integrators other than velocity Verlet, sources other than the outlet, and force
-laws without a LAMMPS equivalent. Observers are left out; they do not change the dynamics.
+The exporter knows LAMMPS, not the plugins: each plugin says what it is through the optional
+``lammps`` method of its interface (the parts are in ``lammps_model``), so a subclass of a
+built-in exports as the built-in does. A force law returns its share of the pair model
+(``LammpsContact``: normal model, damping, limit_damping, tangential damping and spring), a
+wall model its discs as frozen atoms (``FrozenDiscs``), an integrator its fix style
+(``"nve"``), a sink its deletion of fallen particles (``Evaporate``). What a plugin cannot
+express (no method, None, or ``NotExpressible`` for one of its parameters: exact line walls,
+an outlet gate, integrators other than velocity Verlet, the refill) raises ``SceneError`` in
+one line naming the scene field and the plugin's class. Observers are left out; they do not
+change the dynamics.
 Contact history (the Cundall springs) is not exported, so export before the first step for a
 start identical to granflow's.
 """
@@ -43,29 +50,14 @@ import numpy as np
 
 from .. import __version__
 from ..errors import SceneError
+from .lammps_model import NormalModel, num
+from .lammps_plugins import force_model, integrator_fix, sinks, wall_discs
 
 if TYPE_CHECKING:
     from ..simulation import Simulation
 
 LAMMPS_UNITS = {"paper": "lj", "si": "si"}
 DEFAULT_KN_TOLERANCE = 0.0025
-_NO_CAP_MU = 1.0e30  # a viscous shear force that granflow never caps
-
-_BUILTIN = "granflow_builtins"
-_FORCES = {
-    f"{_BUILTIN}.forces.{name}"
-    for name in ("Hertz", "Hooke", "NormalDashpot", "ViscousShear", "Cundall")
-}
-
-
-def _qualname(obj: object) -> str:
-    cls = type(obj)
-    return f"{cls.__module__}.{cls.__name__}"
-
-
-def _num(x: float) -> str:
-    """Shortest text that reads back as the same double."""
-    return repr(float(x))
 
 
 @dataclass(frozen=True)
@@ -93,23 +85,6 @@ class LammpsTypes:
     wall_type: np.ndarray
     free_type: np.ndarray
     hertz_error: float
-
-
-@dataclass(frozen=True)
-class _Model:
-    normal: str  # "hertz" or "hooke"
-    stiffness: float  # Y or k
-    gamma: float
-    clip: bool
-    gamma_s: float
-    k_s: float | None  # None: no Cundall spring
-    mu: float | None
-
-
-@dataclass(frozen=True)
-class _Outlet:
-    below: float
-    every: int
 
 
 @dataclass(frozen=True)
@@ -164,85 +139,18 @@ def lammps_types(sim: Simulation, kn_tolerance: float = DEFAULT_KN_TOLERANCE) ->
             out[where[rows]] = index
 
     wall_diam = np.asarray(s.diam_all[: s.n_walls], float)
-    wall_friction = np.asarray(sim.walls.disc_friction, float)
-    if len(wall_friction) != len(wall_diam):
-        wall_friction = np.ones(len(wall_diam))
-    bad = ~np.isin(wall_friction, (0.0, 1.0))
-    if bad.any():
-        raise SceneError(
-            "walls.friction", float(wall_friction[bad][0]), "LAMMPS export needs 0 or 1"
-        )
+    discs = wall_discs(sim)
+    frictional = np.zeros(0, bool) if discs is None else np.asarray(discs.frictional, bool)
     wall_type = np.zeros(len(wall_diam), np.int64)
-    for flag in (1.0, 0.0):
-        where = np.flatnonzero(wall_friction == flag)
+    for flag in (True, False):
+        where = np.flatnonzero(frictional == flag)
         if len(where):
-            add("wall", wall_diam[where], bool(flag), wall_type, where)
+            add("wall", wall_diam[where], flag, wall_type, where)
     free_diam = np.asarray(s.diam[s.alive], float)
     free_type = np.zeros(len(free_diam), np.int64)
     if len(free_diam):
         add("free", free_diam, True, free_type, np.arange(len(free_diam)))
     return LammpsTypes(types, wall_type, free_type, math.expm1(0.5 * worst))
-
-
-def _model(sim: Simulation) -> _Model:
-    names = list(sim.scene.plugin_tables("forces"))
-    registry = sim.plugins.registry("force_law")
-
-    def name_of(law: object) -> str:
-        return next((n for n in names if registry.get(n) is type(law)), type(law).__name__)
-
-    normal: str | None = None
-    stiffness = 0.0
-    gamma, clip, gamma_s = 0.0, False, 0.0
-    k_s: float | None = None
-    mu: float | None = None
-    for law in sim.force_laws:
-        qual = _qualname(law)
-        field = f"forces.{name_of(law)}"
-        if qual not in _FORCES:
-            raise SceneError(field, qual, "force law has no LAMMPS pair_style granular equivalent")
-        kind = type(law).__name__
-        if kind in ("Hertz", "Hooke"):
-            if normal is not None:
-                raise SceneError(field, kind, "LAMMPS takes one normal elastic law per pair")
-            if clip:
-                raise SceneError(field, kind, "must come before the clipped normal dashpot")
-            normal = "hertz" if kind == "Hertz" else "hooke"
-            stiffness = float(law.Y if kind == "Hertz" else law.k)  # type: ignore[attr-defined]
-        elif kind == "NormalDashpot":
-            gamma = float(law.gamma)  # type: ignore[attr-defined]
-            clip = bool(law.clip)  # type: ignore[attr-defined]
-        elif kind == "ViscousShear":
-            gamma_s = float(law.gamma_s)  # type: ignore[attr-defined]
-        else:  # Cundall
-            k_s = float(law.k_s)  # type: ignore[attr-defined]
-            mu = float(law.mu)  # type: ignore[attr-defined]
-    if normal is None:
-        raise SceneError("forces", names, "LAMMPS needs a normal law (hertz or hooke)")
-    if gamma_s > 0 and gamma == 0:
-        raise SceneError(
-            "forces.viscous_shear.gamma_s",
-            gamma_s,
-            "LAMMPS sets tangential damping as x_gamma_t * gamma: needs a normal dashpot > 0",
-        )
-    return _Model(normal, stiffness, gamma, clip, gamma_s, k_s, mu)
-
-
-def _outlets(sim: Simulation) -> list[_Outlet]:
-    names = list(sim.scene.plugin_tables("sources"))
-    outlets = []
-    for name, source in zip(names, sim.sources, strict=False):
-        qual = _qualname(source)
-        if qual != f"{_BUILTIN}.sources.Outlet":
-            raise SceneError(f"sources.{name}", qual, "no LAMMPS equivalent in the export")
-        if getattr(source, "opens_at", 0.0) > 0:
-            raise SceneError(
-                f"sources.{name}.opens_at",
-                source.opens_at,  # type: ignore[attr-defined]
-                "the gate is a line wall, which LAMMPS's granular pair style cannot express",
-            )
-        outlets.append(_Outlet(float(source.below), int(source.every)))  # type: ignore[attr-defined]
-    return outlets
 
 
 def _check_supported(sim: Simulation) -> None:
@@ -252,40 +160,23 @@ def _check_supported(sim: Simulation) -> None:
             sim.scene.table("walls").get("model"),
             "exact line walls have no LAMMPS pair_style granular equivalent; use particle_wall",
         )
-    integrator = _qualname(sim.integrator)
-    if integrator != f"{_BUILTIN}.integrators.VelocityVerlet":
-        raise SceneError(
-            "integrator.name",
-            sim.scene.table("integrator").get("name"),
-            "only velocity_verlet has a LAMMPS equivalent (fix nve)",
-        )
     if sim.scene.units not in LAMMPS_UNITS:
         raise SceneError("scene.units", sim.scene.units, "no LAMMPS unit style for it")
     if sim.state.n_alive == 0:
         raise SceneError("particles.count", 0, "no free particles to export")
 
 
-def _pair_line(a: AtomType, b: AtomType, model: _Model) -> str:
-    if model.normal == "hertz":
-        ra, rb = 0.5 * a.diameter, 0.5 * b.diameter
-        k_n = model.stiffness / math.sqrt(ra * rb / (ra + rb))
-    else:
-        k_n = model.stiffness
-    line = f"pair_coeff {a.index} {b.index} {model.normal} {_num(k_n)} {_num(model.gamma)}"
-    frictional = a.friction and b.friction
-    x_gamma_t = model.gamma_s / model.gamma if model.gamma > 0 else 0.0
-    if not frictional:
-        line += " tangential linear_nohistory 0.0 0.0"
-    elif model.k_s is not None:
-        line += f" tangential linear_history {_num(model.k_s)} {_num(x_gamma_t)} {_num(model.mu)}"
-    elif model.gamma_s > 0:
-        line += f" tangential linear_nohistory {_num(x_gamma_t)} {_num(_NO_CAP_MU)}"
-    else:
-        line += " tangential linear_nohistory 0.0 0.0"
-    line += " damping mass_velocity"
-    if model.clip:
-        line += " limit_damping"
-    return line
+def _normal_comment(normal: NormalModel, error: float, kn_tolerance: float) -> list[str]:
+    """The script's comment on how k_n reproduces the normal law."""
+    label = normal.name.capitalize()
+    if not normal.per_pair:
+        return [f"# {label}: k_n = {normal.symbol} for every pair (exact)."]
+    return [
+        f"# {label}: k_n = {normal.symbol} / sqrt(R_eff) per type pair; the {label} force of "
+        f"any pair is within {100 * error:.3g} % of {normal.formula}",
+        f"# (diameter bins of width {4 * math.log1p(kn_tolerance):.3g} in ln d, one type "
+        "per diameter where few; each atom keeps its exact diameter).",
+    ]
 
 
 def _ranges(indices: list[int]) -> str:
@@ -311,12 +202,14 @@ def export_lammps(
     thermo_every: int | None = None,
 ) -> LammpsExportInfo:
     """Like ``write_lammps``, returning the paths, the atom types and the step count."""
-    outlets = _outlets(sim)  # first: an outlet gate also shows as a line wall
+    outlets = sinks(sim)  # first: an outlet gate also shows as a line wall
+    wall_discs(sim)  # before the check for line walls: a wall model names itself
     _check_supported(sim)
-    model = _model(sim)
-    # a linear spring is the same for every pair: no binning needed
-    types = lammps_types(sim, math.inf if model.normal == "hooke" else kn_tolerance)
-    if model.normal == "hooke":
+    fix_style = integrator_fix(sim)
+    model = force_model(sim)
+    # a k_n the same for every pair (a linear spring) needs no binning
+    types = lammps_types(sim, kn_tolerance if model.normal.per_pair else math.inf)
+    if not model.normal.per_pair:
         types.hertz_error = 0.0
     scene = sim.scene
     steps = scene.steps if steps is None else int(steps)
@@ -367,7 +260,7 @@ def export_lammps(
         f"LAMMPS data file written by granflow {__version__} for scene {scene.name!r} "
         f"at step {sim.step}\n\n"
         f"{n_walls + n_free} atoms\n{len(types.types)} atom types\n\n"
-        f"{_num(x_lo)} {_num(x_hi)} xlo xhi\n{_num(y_lo)} {_num(y_hi)} ylo yhi\n"
+        f"{num(x_lo)} {num(x_hi)} xlo xhi\n{num(y_lo)} {num(y_hi)} ylo yhi\n"
         "-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n"
     )
     # LAMMPS sets mass = density * (pi/6) d^3 for atom_style sphere, also in 2D
@@ -377,15 +270,15 @@ def export_lammps(
         rho = wall_mass[k] / (volume * d**3)
         z = wall_pos[k]
         rows.append(
-            f"{k + 1} {types.wall_type[k]} {_num(d)} {_num(rho)} {_num(z.real)} {_num(z.imag)} 0\n"
+            f"{k + 1} {types.wall_type[k]} {num(d)} {num(rho)} {num(z.real)} {num(z.imag)} 0\n"
         )
     for k in range(n_free):
         d = free_diam[k]
         rho = free_mass[k] / (volume * d**3)
         z = free_pos[k]
         rows.append(
-            f"{free_ids[k]} {types.free_type[k]} {_num(d)} {_num(rho)} "
-            f"{_num(z.real)} {_num(z.imag)} 0\n"
+            f"{free_ids[k]} {types.free_type[k]} {num(d)} {num(rho)} "
+            f"{num(z.real)} {num(z.imag)} 0\n"
         )
     text = header + "".join(rows)
     if np.any(free_vel != 0):
@@ -394,7 +287,7 @@ def export_lammps(
             "\nVelocities\n\n"
             + "".join(f"{k + 1} 0 0 0 0 0 0\n" for k in range(n_walls))
             + "".join(
-                f"{free_ids[k]} {_num(v.real)} {_num(v.imag)} 0 0 0 0\n"
+                f"{free_ids[k]} {num(v.real)} {num(v.imag)} 0 0 0 0\n"
                 for k, v in enumerate(free_vel)
             )
         )
@@ -410,26 +303,16 @@ def export_lammps(
         f"# Units: granflow {scene.units!r} -> LAMMPS {units!r}"
         + (" (d0 = 1, mass of a d0 particle = 1, time in s)." if scene.units == "paper" else "."),
         "# Run it from this folder: lmp -in " + script_path.name,
-        "# Model: F_n = "
-        + ("Y xi^1.5" if model.normal == "hertz" else "k xi")
-        + " + gamma m_eff v_n; F_t = -gamma_s m_eff v_t - k_s delta_s,",
+        f"# Model: F_n = {model.normal.formula} + gamma m_eff v_n; "
+        "F_t = -gamma_s m_eff v_t - k_s delta_s,",
         "# capped at mu |F_n|; no rotation; walls fixed with infinite mass.",
-        *(
-            [
-                "# Hertz: k_n = Y / sqrt(R_eff) per type pair; the Hertz force of any pair is "
-                f"within {100 * types.hertz_error:.3g} % of Y xi^1.5",
-                f"# (diameter bins of width {4 * math.log1p(kn_tolerance):.3g} in ln d, one type "
-                "per diameter where few; each atom keeps its exact diameter).",
-            ]
-            if model.normal == "hertz"
-            else ["# Hooke: k_n = k for every pair (exact)."]
-        ),
+        *_normal_comment(model.normal, types.hertz_error, kn_tolerance),
         "# Atom types:",
     ]
     for t in types.types:
         lines.append(
-            f"#   type {t.index}: {t.kind}, d_rep = {_num(t.diameter)}, d in "
-            f"[{_num(t.d_min)}, {_num(t.d_max)}], {t.count} atoms"
+            f"#   type {t.index}: {t.kind}, d_rep = {num(t.diameter)}, d in "
+            f"[{num(t.d_min)}, {num(t.d_max)}], {t.count} atoms"
             + ("" if t.friction else ", no friction")
         )
     lines += [
@@ -447,25 +330,26 @@ def export_lammps(
         lines.append(f"group walls type {_ranges(wall_types)}")
     lines += [
         "",
-        f"neighbor {_num(sim.skin)} bin",
+        f"neighbor {num(sim.skin)} bin",
         "neigh_modify delay 0 every 1 check yes"
         + (" exclude group walls walls" if wall_types else ""),
         "pair_style granular",
     ]
     for a_pos, a in enumerate(types.types):
         for b in types.types[a_pos:]:
-            lines.append(_pair_line(a, b, model))
-    lines += ["", f"timestep {_num(sim.dt)}"]
+            frictional = a.friction and b.friction
+            lines.append(model.pair_coeff(a.index, b.index, a.diameter, b.diameter, frictional))
+    lines += ["", f"timestep {num(sim.dt)}"]
     if wall_types:
         lines.append("fix walls walls freeze")
-    lines.append("fix integrate free nve")
+    lines.append(f"fix integrate free {fix_style}")
     if scene.gravity > 0:
-        lines.append(f"fix gravity free gravity {_num(scene.gravity)} vector 0 -1 0")
+        lines.append(f"fix gravity free gravity {num(scene.gravity)} vector 0 -1 0")
     seed = 1 + scene.seed % 900_000_000
     for k, outlet in enumerate(outlets):
         every = delete_every or outlet.every
         lines += [
-            f"region outlet{k} block INF INF INF {_num(outlet.below)} INF INF",
+            f"region outlet{k} block INF INF INF {num(outlet.below)} INF INF",
             f"fix outlet{k} free evaporate {every} {n_free} outlet{k} {seed + k}",
         ]
     lines += [
