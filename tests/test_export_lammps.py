@@ -237,8 +237,9 @@ def test_export_mid_run_keeps_ids_and_velocities(small_hopper, tmp_path):
     v = np.array(data["velocities"])
     assert np.all(v[:n_walls, 1:] == 0)
     np.testing.assert_array_equal((v[n_walls:, 1] + 1j * v[n_walls:, 2])[order], vel)
-    if LAMMPS is not None:
-        assert run_lammps(info.script)["left"] == len(ids)
+    if LAMMPS is not None:  # both codes discharge what falls out in the next 100 steps
+        sim.run(100)
+        assert run_lammps(info.script)["left"] == sim.state.n_alive
 
 
 @pytest.mark.parametrize(
@@ -393,8 +394,8 @@ def test_lammps_matches_oblique_frictional_collision(tmp_path, clip):
 @needs_lammps
 def test_lammps_follows_granflow_in_the_hopper_with_exact_types(small_hopper, tmp_path):
     sim = granflow.Simulation(small_hopper)
-    info = export_lammps(sim, tmp_path, steps=4000, kn_tolerance=0.0)
-    sim.run(4000)
+    info = export_lammps(sim, tmp_path, steps=5000, kn_tolerance=0.0)
+    sim.run(5000)  # the first particles leave from about step 4000
     out = run_lammps(info.script)
     ids, pos, vel = granflow_live(sim)
     assert sim.state.n_alive < small_hopper.table("particles")["count"]  # some left
