@@ -50,7 +50,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import SceneError
-from .lammps_model import NormalModel, num
+from .lammps_model import FrozenDiscs, NormalModel, num
 from .lammps_plugins import force_model, integrator_fix, sinks, wall_discs
 
 if TYPE_CHECKING:
@@ -116,6 +116,11 @@ def lammps_types(sim: Simulation, kn_tolerance: float = DEFAULT_KN_TOLERANCE) ->
     (relative) of granflow's. A group with at most 8 distinct diameters, or
     ``kn_tolerance = 0``, gets one exact type per diameter (LAMMPS then holds one
     coefficient set per pair of types: keep that for small scenes)."""
+    return _types(sim, kn_tolerance, wall_discs(sim))
+
+
+def _types(sim: Simulation, kn_tolerance: float, discs: FrozenDiscs | None) -> LammpsTypes:
+    """``lammps_types`` with the wall discs as the wall model described them."""
     if not kn_tolerance >= 0:
         raise SceneError("kn_tolerance", kn_tolerance, "must be >= 0")
     s = sim.state
@@ -139,7 +144,6 @@ def lammps_types(sim: Simulation, kn_tolerance: float = DEFAULT_KN_TOLERANCE) ->
             out[where[rows]] = index
 
     wall_diam = np.asarray(s.diam_all[: s.n_walls], float)
-    discs = wall_discs(sim)
     frictional = np.zeros(0, bool) if discs is None else np.asarray(discs.frictional, bool)
     wall_type = np.zeros(len(wall_diam), np.int64)
     for flag in (True, False):
@@ -203,12 +207,12 @@ def export_lammps(
 ) -> LammpsExportInfo:
     """Like ``write_lammps``, returning the paths, the atom types and the step count."""
     outlets = sinks(sim)  # first: an outlet gate also shows as a line wall
-    wall_discs(sim)  # before the check for line walls: a wall model names itself
+    discs = wall_discs(sim)  # before the check for line walls: a wall model names itself
     _check_supported(sim)
     fix_style = integrator_fix(sim)
     model = force_model(sim)
     # a k_n the same for every pair (a linear spring) needs no binning
-    types = lammps_types(sim, kn_tolerance if model.normal.per_pair else math.inf)
+    types = _types(sim, kn_tolerance if model.normal.per_pair else math.inf, discs)
     if not model.normal.per_pair:
         types.hertz_error = 0.0
     scene = sim.scene

@@ -70,11 +70,9 @@ def wall_discs(sim: Simulation) -> FrozenDiscs | None:
     model = sim.plugins.create("wall_model", name, params, "walls")
     discs = ask(model, "walls", "walls.model", name, FrozenDiscs, walls)
     if len(discs.frictional) != sim.state.n_walls:
-        raise SceneError(
-            "walls.model",
-            name,
-            f"lammps() gave {len(discs.frictional)} friction flags for {sim.state.n_walls} discs",
-        )
+        flags, n = len(discs.frictional), sim.state.n_walls
+        reason = f"{class_path(model)}.lammps() gave {flags} friction flags for {n} discs"
+        raise SceneError("walls.model", name, reason)
     return discs
 
 
