@@ -293,3 +293,37 @@ def test_beverloo_vanishes_below_k_d() -> None:
     W = beverloo([1.0, 1.5, 2.5], C=0.6, k=1.5, rho=1.0, g=10.0)
     assert W[0] == 0.0 and W[1] == 0.0
     assert W[2] == pytest.approx(0.6 * np.sqrt(10.0))
+
+
+def test_a_slope_needs_a_decade_and_twenty_bins() -> None:
+    from granflow.analysis.spectrum import Band, band_edge_error, measurable
+
+    dt = 0.02
+    x = power_law_noise(4 * 4096, 2.0, dt, np.random.default_rng(9))
+    sp = power_spectrum(x, dt, n_segments=4)  # df = 0.0122 Hz
+    wide = Band(3 * sp.df, 5.0, 10.0, 5.0)
+    assert measurable(sp, wide) is None
+    narrow = Band(3 * sp.df, 0.2, 10.0, 0.2)  # 1.2 decades but only 14 bins
+    why = measurable(sp, narrow)
+    assert why is not None and "not measurable at this duration" in why and "14 bins" in why
+    # moving the band's edges moves a true power law's slope by about its error, no more
+    fit = fit_slope(sp, wide.f_lo, wide.f_hi)
+    assert band_edge_error(sp, wide) < 4 * fit.stderr
+
+
+def test_the_null_model_with_a_spread_of_speeds_has_no_notches() -> None:
+    """One speed leaves zeros at multiples of v / b; speeds drawn from a spread fill them,
+    and the mean count stays rate * mean(b / v)."""
+    dt, n = 2e-4, 400_000
+    speeds = np.random.default_rng(3).uniform(4.0, 12.0, 500)
+    rate = crossing_rate(1.5, speeds)
+    assert rate == pytest.approx(1.5 / np.mean(BOX / speeds))
+    spread = shot_noise_spectrum(rate, speeds, n, dt, n_avg=100, stride=100, seed=4)
+    single = shot_noise_spectrum(crossing_rate(1.5, 8.0), 8.0, n, dt, n_avg=100, stride=100, seed=4)
+    notch = 8.0 / BOX  # the first zero of one speed's transit boxcar
+    near = (single.freq > 0.8 * notch) & (single.freq < 1.2 * notch)
+    dip_single = single.power[near].min() / np.median(single.power[single.freq < 0.5 * notch])
+    dip_spread = spread.power[near].min() / np.median(spread.power[spread.freq < 0.5 * notch])
+    assert dip_spread > 5 * dip_single
+    series = shot_noise_density(rate, speeds, n, dt, n_avg=100, stride=100, seed=5).probe()
+    assert series.mean() == pytest.approx(1.5, rel=0.05)

@@ -20,8 +20,12 @@ from ..record.model import Frame, RunInfo, Statistics
 from .density import BOX, AxisColumn, WindowMean
 from .discharge import discharge_rate
 from .spectrum import (
+    band_bins,
+    band_edge_error,
     crossing_rate,
     fit_slope,
+    high_band,
+    measurable,
     power_spectrum,
     propose_band,
     shot_noise_spectrum,
@@ -81,12 +85,11 @@ def _density(
     }
 
 
-def _probe_speed(frames: list[Frame], column: AxisColumn) -> float:
-    """Mean speed of the particles around the probe box (6 d0 above the outlet)."""
+def _probe_speeds(frames: list[Frame], column: AxisColumn) -> np.ndarray:
+    """Speeds of the particles around the probe box (6 d0 above the outlet), every frame."""
     centre = 1j * column.probe_height
     speeds = [np.abs(f.vel[np.abs(f.pos - centre) < 2 * column.box]) for f in frames]
-    joined = np.concatenate(speeds) if speeds else np.empty(0)
-    return float(joined.mean()) if joined.size else float("nan")
+    return np.concatenate(speeds) if speeds else np.empty(0)
 
 
 def _axis_flow(frames: list[Frame], window: list[float]) -> float:
@@ -101,8 +104,11 @@ def _axis_flow(frames: list[Frame], window: list[float]) -> float:
 
 
 def _spectrum(
-    t: np.ndarray, probe: np.ndarray, speed: float, n_avg_steps: int, dt: float, seed: int
+    t: np.ndarray, probe: np.ndarray, speeds: np.ndarray, n_avg_steps: int, dt: float, seed: int
 ) -> tuple[dict, dict]:
+    """The probe's spectrum: a slope only on a band below the cut-offs at least a decade and
+    20 bins wide (else why not), its error from the bins and from moving the band's edges;
+    above the transit frequency the data's slope beside the null model's."""
     out: dict[str, Any] = {"spectrum_slope": None, "spectrum_slope_err": None}
     if len(probe) < 64:
         out["spectrum_note"] = f"{len(probe)} density windows: too short for a spectrum"
@@ -111,11 +117,15 @@ def _spectrum(
     spec = power_spectrum(probe, step, n_segments=4)
     arrays = {"spectrum_f": spec.freq, "spectrum_p": spec.power}
     out["spectrum_segments"] = 4
+    out["spectrum_duration_s"] = float(len(probe) * step)
     mean = float(np.mean(probe))
-    if math.isfinite(speed) and speed > 0 and mean > 0:
+    speed = float(speeds.mean()) if speeds.size else float("nan")
+    null = None
+    moving = speeds[speeds > 0.1 * np.median(speeds)] if speeds.size else speeds
+    if moving.size and mean > 0:  # a particle at rest in the box is no crossing
         null = shot_noise_spectrum(
-            crossing_rate(mean, speed),
-            speed,
+            crossing_rate(mean, moving),
+            moving,
             int(len(probe) * step / dt),
             dt,
             n_avg=n_avg_steps,
@@ -123,25 +133,46 @@ def _spectrum(
             seed=seed,
         )
         arrays["null_f"], arrays["null_p"] = null.freq, null.power
+        null_var = float(np.sum(null.power) * null.df)
+        data_var = float(np.sum(spec.power) * spec.df)
+        out["null_variance_ratio"] = null_var / data_var if data_var > 0 else None
     try:
         band = propose_band(spec, n_avg_steps, dt, speed if speed > 0 else 1.0)
     except ValueError as exc:
         out["spectrum_note"] = str(exc)
         band = None
     if band is not None:
-        try:
-            fit = fit_slope(spec, band.f_lo, band.f_hi)
-        except ValueError as exc:  # a band narrower than three frequency bins
-            out["spectrum_note"] = f"band [{band.f_lo:.3g}, {band.f_hi:.3g}] Hz: {exc}"
-            band = None
-    if band is not None:
         out.update(
-            spectrum_slope=fit.slope,
-            spectrum_slope_err=fit.stderr,
             spectrum_band_hz=[band.f_lo, band.f_hi],
+            spectrum_band_bins=band_bins(spec, band.f_lo, band.f_hi),
+            spectrum_band_decades=band.decades,
             spectrum_cutoffs_hz={"averaging": band.f_avg, "box_crossing": band.f_cross},
         )
-        arrays["fit"] = np.array([fit.slope, fit.intercept, band.f_lo, band.f_hi])
+        why_not = measurable(spec, band)
+        if why_not is not None:
+            out["spectrum_note"] = why_not
+        else:
+            fit = fit_slope(spec, band.f_lo, band.f_hi)
+            out.update(
+                spectrum_slope=fit.slope,
+                spectrum_slope_err=fit.stderr,
+                spectrum_slope_band_err=band_edge_error(spec, band),
+            )
+            arrays["fit"] = np.array([fit.slope, fit.intercept, band.f_lo, band.f_hi])
+        high = high_band(spec, band)
+        if high is not None:
+            data_high = fit_slope(spec, *high)
+            out.update(
+                high_band_hz=list(high),
+                high_band_slope=data_high.slope,
+                high_band_slope_err=data_high.stderr,
+            )
+            if null is not None:
+                null_high = fit_slope(null, *high)
+                out.update(
+                    null_high_band_slope=null_high.slope,
+                    null_high_band_slope_err=null_high.stderr,
+                )
     # the paper's way, for comparison: one line over the whole spectrum
     whole = fit_slope(spec, spec.freq[0], spec.freq[-1])
     out["spectrum_slope_all_bins"] = whole.slope
@@ -247,12 +278,13 @@ def analyze(record: Record) -> Analysis:
                 wave_split_f_max_hz=f_max,
             )
     steady_frames = [f for f in frames if steady_window[0] <= f.t <= steady_window[1]]
-    speed = _probe_speed(steady_frames, column)
+    speeds = _probe_speeds(steady_frames, column)
+    speed = float(speeds.mean()) if speeds.size else float("nan")
     r["probe_speed"] = speed
     spec_info, spec_arrays = _spectrum(
         t_density[steady],
         probe[steady] if len(probe) else probe,
-        speed,
+        speeds,
         100,
         dt,
         int(scene["scene"].get("seed", 0)),

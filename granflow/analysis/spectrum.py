@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 from scipy.optimize import brentq
+from scipy.special import polygamma
 
 from .density import BOX, N_AVG, BoxGrid, DensitySeries, WindowMean
 
@@ -124,12 +125,27 @@ def power_spectrum(
     )
 
 
+def log_power_sigma(n_averaged: int) -> float:
+    """Standard deviation of log10 of a periodogram bin averaged over ``n_averaged``
+    independent segments (a chi-squared variable with 2 n degrees of freedom):
+    sqrt(trigamma(n)) / ln 10, the same for every bin."""
+    return float(np.sqrt(polygamma(1, n_averaged)) / np.log(10.0))
+
+
 def loglog_fit(
-    freq: np.ndarray, power: np.ndarray, f_lo: float, f_hi: float, inflation: float = 1.0
+    freq: np.ndarray,
+    power: np.ndarray,
+    f_lo: float,
+    f_hi: float,
+    inflation: float = 1.0,
+    sigma: np.ndarray | float | None = None,
 ) -> SlopeFit:
     """Least-squares slope of log10 power against log10 frequency on [f_lo, f_hi].
 
-    The standard error comes from the residuals, times sqrt(inflation) for correlated bins.
+    With ``sigma`` (each bin's standard deviation of log10 power) the fit is weighted by
+    1 / sigma^2 and the standard error is the larger of the one the bins' errors give and
+    the one the residuals give; without it, from the residuals. Either is multiplied by
+    sqrt(inflation) for correlated bins.
     """
     f = np.asarray(freq, float)
     p = np.asarray(power, float)
@@ -138,18 +154,73 @@ def loglog_fit(
     if n < 3:
         raise ValueError(f"only {n} frequency bins in [{f_lo:.4g}, {f_hi:.4g}] Hz; need 3")
     x, y = np.log10(f[m]), np.log10(p[m])
-    xm, ym = x.mean(), y.mean()
-    sxx = np.sum((x - xm) ** 2)
-    slope = np.sum((x - xm) * (y - ym)) / sxx
+    w = np.ones(n) if sigma is None else 1.0 / np.broadcast_to(sigma, f.shape)[m] ** 2
+    xm, ym = np.average(x, weights=w), np.average(y, weights=w)
+    sxx = np.sum(w * (x - xm) ** 2)
+    slope = np.sum(w * (x - xm) * (y - ym)) / sxx
     intercept = ym - slope * xm
     resid = y - intercept - slope * x
-    stderr = np.sqrt(np.sum(resid**2) / (n - 2) / sxx * inflation)
+    from_residuals = np.sum(w * resid**2) / (n - 2) / sxx
+    variance = from_residuals if sigma is None else max(from_residuals, 1.0 / sxx)
+    stderr = np.sqrt(variance * inflation)
     return SlopeFit(float(slope), float(stderr), float(intercept), float(f_lo), float(f_hi), n)
 
 
 def fit_slope(spectrum: Spectrum, f_lo: float, f_hi: float) -> SlopeFit:
-    """Log-log slope of a spectrum over [f_lo, f_hi], its error allowing for the window."""
-    return loglog_fit(spectrum.freq, spectrum.power, f_lo, f_hi, spectrum.bin_correlation)
+    """Log-log slope of a spectrum over [f_lo, f_hi], weighted by the bins' errors (from the
+    number of segments averaged), its error allowing for the window's bin correlation."""
+    sigma = log_power_sigma(spectrum.n_segments)
+    return loglog_fit(spectrum.freq, spectrum.power, f_lo, f_hi, spectrum.bin_correlation, sigma)
+
+
+MIN_DECADES = 1.0  # a slope is a slope only over a decade of frequency or more
+MIN_BINS = 20  # ... and through 20 bins or more
+
+
+def band_bins(spectrum: Spectrum, f_lo: float, f_hi: float) -> int:
+    """Frequency bins of ``spectrum`` in [f_lo, f_hi]."""
+    return int(np.count_nonzero((spectrum.freq >= f_lo) & (spectrum.freq <= f_hi)))
+
+
+def measurable(spectrum: Spectrum, band: Band) -> str | None:
+    """None when ``band`` is wide enough for a slope (``MIN_DECADES``, ``MIN_BINS``);
+    otherwise why not, and the series duration that would make it so."""
+    bins = band_bins(spectrum, band.f_lo, band.f_hi)
+    if band.decades >= MIN_DECADES and bins >= MIN_BINS:
+        return None
+    # a decade down from f_hi with the lowest bin at f_lo = k df, and MIN_BINS bins in it
+    k = band.f_lo / spectrum.df
+    segment = max(k * 10**MIN_DECADES / band.f_hi, MIN_BINS / (band.f_hi * 0.9))
+    return (
+        f"not measurable at this duration: the band below the cut-offs, [{band.f_lo:.3g}, "
+        f"{band.f_hi:.3g}] Hz, spans {band.decades:.2f} decades and {bins} bins (a slope needs "
+        f"{MIN_DECADES:g} decade and {MIN_BINS} bins: about "
+        f"{segment * spectrum.n_segments:.0f} s of steady series in {spectrum.n_segments} "
+        "segments)"
+    )
+
+
+def band_edge_error(spectrum: Spectrum, band: Band, factor: float = 1.25) -> float:
+    """How far the slope moves when the band's edges move by ``factor`` (the lower edge
+    both ways, the upper only down, since above it lies the measurement's filter): the
+    largest change among the fits that keep at least ``MIN_BINS`` bins."""
+    base = fit_slope(spectrum, band.f_lo, band.f_hi).slope
+    moved = []
+    for lo, hi in (
+        (band.f_lo * factor, band.f_hi),
+        (max(band.f_lo / factor, spectrum.freq[0]), band.f_hi),
+        (band.f_lo, band.f_hi / factor),
+    ):
+        if band_bins(spectrum, lo, hi) >= MIN_BINS:
+            moved.append(abs(fit_slope(spectrum, lo, hi).slope - base))
+    return float(max(moved, default=0.0))
+
+
+def high_band(spectrum: Spectrum, band: Band) -> tuple[float, float] | None:
+    """The band above the box-transit frequency and below the averaging cut-off and half the
+    Nyquist frequency, where the measurement itself shapes the spectrum; None if empty."""
+    lo, hi = band.f_cross, min(band.f_avg, 0.5 * spectrum.nyquist)
+    return (lo, hi) if band_bins(spectrum, lo, hi) >= 3 else None
 
 
 def cutoffs(n_avg: int, frame_dt: float, speed: float, box: float = BOX) -> tuple[float, float]:
@@ -209,15 +280,16 @@ def propose_band(
 
 
 # -- shot-noise null model -------------------------------------------------------------------
-def crossing_rate(mean_count: float, speed: float, box: float = BOX) -> float:
+def crossing_rate(mean_count: float, speed: float | np.ndarray, box: float = BOX) -> float:
     """Rate (1/s) at which independent particles must cross a box to hold ``mean_count`` on
-    average at ``speed``: each stays box / speed, so rate = mean_count speed / box."""
-    return mean_count * abs(speed) / box
+    average at ``speed``: each stays box / speed, so rate = mean_count / mean(box / speed)
+    (with one speed, mean_count speed / box)."""
+    return float(mean_count / np.mean(box / np.abs(np.asarray(speed, float))))
 
 
 def shot_noise_density(
     rate: float,
-    speed: float,
+    speed: float | np.ndarray,
     n_frames: int,
     frame_dt: float,
     *,
@@ -227,15 +299,21 @@ def shot_noise_density(
     stride: int | None = None,
     seed: int | np.random.Generator | None = None,
 ) -> DensitySeries:
-    """Independent particles crossing the probe box downwards (Poisson arrivals at ``rate``,
-    constant ``speed``), counted by the same ``BoxGrid`` and averaged by the same ``WindowMean``."""
+    """Independent particles crossing the probe box downwards (Poisson arrivals at ``rate``),
+    counted by the same ``BoxGrid`` and averaged by the same ``WindowMean``. ``speed`` is one
+    speed or a sample of measured speeds, each particle taking one drawn from it (a single
+    speed puts notches at multiples of speed / box that real flows do not have)."""
     rng = np.random.default_rng(seed)
     grid = BoxGrid.probe(centre, box)
-    speed = abs(speed)
-    stay = box / speed
+    speeds = np.abs(np.atleast_1d(np.asarray(speed, float)))
+    if not (len(speeds) and speeds.min() > 0):
+        raise ValueError("the null model needs speeds > 0")
+    longest = box / speeds.min()
     duration = n_frames * frame_dt
-    n = rng.poisson(rate * (duration + stay))
-    t_in = np.sort(rng.uniform(-stay, duration, n))  # times they cross the top edge
+    n = rng.poisson(rate * (duration + longest))
+    v = speeds[rng.integers(0, len(speeds), n)] if len(speeds) > 1 else np.full(n, speeds[0])
+    stay = box / v
+    t_in = np.sort(rng.uniform(-longest, duration, n))  # times they cross the top edge
     x = grid.x0 + box * rng.uniform(0.0, 1.0, n)
     y_top = grid.y0 + box
     first = np.maximum(np.ceil(t_in / frame_dt), 0).astype(np.int64)
@@ -251,7 +329,7 @@ def shot_noise_density(
         lc = length[chunk]
         pid = np.repeat(chunk, lc)
         frame = first[pid] + (np.arange(lc.sum()) - np.repeat(np.cumsum(lc) - lc, lc))
-        pos = x[pid] + 1j * (y_top - speed * (frame * frame_dt - t_in[pid]))
+        pos = x[pid] + 1j * (y_top - v[pid] * (frame * frame_dt - t_in[pid]))
         counts += grid.counts(pos, frame=frame, n_frames=n_frames)
     window = WindowMean(n_avg, stride)
     window.extend(counts)
@@ -272,7 +350,7 @@ def shot_noise_psd(
 
 def shot_noise_spectrum(
     rate: float,
-    speed: float,
+    speed: float | np.ndarray,
     n_frames: int,
     frame_dt: float,
     *,
