@@ -141,7 +141,8 @@ def test_blueprint_is_present(live_run: tuple[Path, MemoryRecord]) -> None:
     assert len(rr.chunk.RrdReader(path).blueprints()) == 1
     kinds = _view_kinds(path)
     assert kinds.count("2D") == 1 and kinds.count("TextLog") == 1
-    assert kinds.count("TimeSeries") == len(next(keep.statistics()).values)
+    # The record's statistics and the outflow rate derived from them.
+    assert kinds.count("TimeSeries") == len(next(keep.statistics()).values) + 1
 
 
 def test_converter_matches_the_record(live_run: tuple[Path, MemoryRecord], tmp_path: Path) -> None:

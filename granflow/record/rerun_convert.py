@@ -46,11 +46,9 @@ def convert_record(
 ) -> Path:
     """Write ``record`` as an .rrd at ``out_path`` (complete or absent, never half-written)
     with the same entities, timelines and blueprint as the live recorder; returns the path."""
-    if color_by not in rl.COLOR_MODES:
-        raise ValueError(f"color_by must be one of {rl.COLOR_MODES}, got {color_by!r}")
     out = Path(out_path)
     info = record.info
-    scale = rl.default_speed_scale(info) if speed_scale is None else float(speed_scale)
+    style = rl.FrameStyle.of(info, color_by, speed_scale)
     stats = iter(record.statistics())
     first = next(stats, None)
     names = list(first.values) if first is not None else []
@@ -78,12 +76,16 @@ def convert_record(
                 rl.log_line_walls(rec, segments)
         if first_frame is not None:
             for frame in itertools.chain([first_frame], frames):
-                rl.log_frame(rec, frame, color_by, scale)
+                rl.log_frame(rec, frame, style)
         if first is not None:
             for row in itertools.chain([first], stats):
                 rl.log_statistics(rec, row)
         for event in record.events():
             rl.log_event(rec, event)
+        for topic in getattr(record, "measurement_topics", list)():
+            for doc in record.measurements(topic):
+                values = {k: v for k, v in doc.items() if k not in ("step", "t")}
+                rl.log_measurement(rec, int(doc["step"]), float(doc["t"]), topic, values)
         rl.close_rrd(rec)
         rec = None
         move_into_place(tmp, out)

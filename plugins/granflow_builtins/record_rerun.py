@@ -1,4 +1,5 @@
-"""The live Rerun recorder: writes the run to ``DIR/run.rrd`` while it runs."""
+"""The live Rerun recorder: writes the run to ``DIR/run.rrd`` while it runs, and streams it
+to a viewer when given one."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from granflow.errors import require
 from granflow.events import Event
 from granflow.record import rerun_log as rl
 from granflow.record.model import Frame, RunInfo, Statistics, line_walls_of
+from granflow.record.rates import OUTFLOW_RATE, OutflowRate
 from granflow.triggers import Periodic
 
 
@@ -18,11 +20,14 @@ class RerunRecorder(Observer):
     """Logs a frame and the statistics every ``every`` steps and at the end, and every
     event, to ``file`` in the run's output folder (nothing is written without one).
 
-    Particles are coloured by ``color_by``: "speed" (|v| over ``speed_scale``, by default
-    sqrt(g * outlet width) in a hopper) or "density" (how many particles have their centre
-    within 1.5 mean pair diameters, over 6: the first shell of a hexagonal packing). The
-    file is readable while the run goes on and complete once the run has ended. Nothing
-    runs on the steps between two of its trigger steps.
+    Particles are coloured by ``color_by``: "speed" (from the 5th to the 95th percentile of
+    the frame's speeds, or from 0 to ``speed_scale`` when given) or "density" (how many
+    particles have their centre within 1.5 mean pair diameters, over 6: the first shell of
+    a hexagonal packing). The statistics are those of the MCAP record, ``outflow_rate``
+    included. With ``stream_to`` (a viewer's gRPC URL, ``rerun+http://HOST:PORT/proxy``)
+    the same data also goes to that viewer; one that is closed or never connects costs the
+    run nothing. The file is readable while the run goes on and complete once the run has
+    ended. Nothing runs on the steps between two of its trigger steps.
     """
 
     def __init__(
@@ -31,6 +36,7 @@ class RerunRecorder(Observer):
         file: str = "run.rrd",
         color_by: str = "speed",
         speed_scale: float | None = None,
+        stream_to: str | None = None,
     ) -> None:
         ok = isinstance(every, int) and not isinstance(every, bool) and every >= 1
         require(ok, "every", every, "must be an integer >= 1")
@@ -40,7 +46,9 @@ class RerunRecorder(Observer):
         self.file = file
         self.color_by = color_by
         self.speed_scale = speed_scale
-        self._scale = 1.0
+        self.stream_to = stream_to
+        self._style = rl.FrameStyle()
+        self._outflow = OutflowRate()
         self.rec: Any = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
@@ -50,13 +58,14 @@ class RerunRecorder(Observer):
             return
         simulation.output_dir.mkdir(parents=True, exist_ok=True)
         info = RunInfo.of(simulation)
-        self._scale = self.speed_scale or rl.default_speed_scale(info)
-        names = list(Statistics.of(simulation).values)
+        self._style = rl.FrameStyle.of(info, self.color_by, self.speed_scale)
+        names = [*Statistics.of(simulation).values, OUTFLOW_RATE]
         self.rec = rl.open_rrd(
             simulation.output_dir / self.file,
             info.run_id,
             rl.make_blueprint(names, info),
             name=simulation.scene.name,
+            stream_to=self.stream_to,
         )
         rl.log_series_names(self.rec, names)
         rl.log_run_info(self.rec, info, simulation.step, simulation.time)
@@ -67,8 +76,8 @@ class RerunRecorder(Observer):
             return
         self._sync_walls(simulation)
         self._last_step = simulation.step
-        rl.log_frame(self.rec, Frame.of(simulation), self.color_by, self._scale)
-        rl.log_statistics(self.rec, Statistics.of(simulation))
+        rl.log_frame(self.rec, Frame.of(simulation), self._style)
+        rl.log_statistics(self.rec, self._outflow(Statistics.of(simulation)))
 
     def _sync_walls(self, simulation: Simulation) -> None:
         """Log the line walls again if they changed (a gate opened or closed)."""
