@@ -62,6 +62,15 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="write no run.mcap / run.rrd (unless the scene asks for them)",
     )
+    run.add_argument(
+        "--view",
+        nargs="?",
+        const="auto",
+        choices=["auto", "desktop", "web"],
+        metavar="desktop|web",
+        help="watch the run live in a Rerun viewer: the desktop one where there is a display, "
+        "else the web viewer on 127.0.0.1 (its URL is printed)",
+    )
 
     sub.add_parser("scenes", help="list the built-in scenes")
     sub.add_parser("plugins", help="list the installed plugins by kind")
@@ -80,6 +89,9 @@ def _parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open a run (folder, .rrd or .mcap) in the Rerun viewer")
     view.add_argument("run", type=Path, metavar="RUN")
+    view.add_argument(
+        "--web", action="store_true", help="serve the web viewer on 127.0.0.1 and print its URL"
+    )
 
     reproduce = sub.add_parser("reproduce", help="run the paper's scenes, check its claims")
     reproduce.add_argument(
@@ -191,6 +203,7 @@ def _run(args: argparse.Namespace) -> int:
             sim = Simulation(scene, observers=progress, output_dir=out)
         else:
             sim.observers.extend(progress)
+        live = _live_viewer(sim, args.view) if args.view else None
         sim.start()
     for warning in caught:
         print(f"granflow: warning: {warning.message}", file=sys.stderr)
@@ -203,7 +216,24 @@ def _run(args: argparse.Namespace) -> int:
         f"left, {summary['particles_discharged']} discharged, {summary['wall_time_s']:.1f} s "
         f"({summary['particle_steps_per_s']:.3g} particle-steps/s) -> {out / 'summary.json'}"
     )
+    if live is not None and live.web_url:
+        print(f"the viewer stays at {live.web_url} (stop it with: kill {live.process.pid})")
     return 0
+
+
+def _live_viewer(sim: Simulation, mode: str):  # noqa: ANN202 - a record.viewer.Viewer
+    """Start a viewer and point the run's Rerun recorder at it."""
+    from .record import viewer
+
+    recorders = [o for o in sim.observers if hasattr(o, "stream_to")]
+    if not recorders:
+        raise SceneError("--view", mode, "needs the Rerun recording (leave out --no-record)")
+    live = viewer.start(viewer.default_mode() if mode == "auto" else mode)
+    for recorder in recorders:
+        recorder.stream_to = live.grpc_url
+    if live.web_url:
+        print(f"watch the run at {live.web_url}", flush=True)
+    return live
 
 
 def _scenes() -> int:
@@ -266,9 +296,16 @@ def _rerun(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from .record.rerun_convert import open_viewer
+    from .record import viewer
 
     target = Path(args.run)
+    if target.is_dir():
+        found = [target / name for name in ("run.rrd", "run.mcap") if (target / name).is_file()]
+        if not found:
+            raise SceneError("run", str(target), "holds no run.rrd or run.mcap (--no-record?)")
+        target = found[0]
+    if not target.exists():
+        raise SceneError("run", str(target), "no such file or folder")
     if target.suffix == ".mcap":
         converted = target.with_suffix(".rrd")
         if not converted.exists():
@@ -276,9 +313,11 @@ def _view(args: argparse.Namespace) -> int:
 
             convert_record(_read(target), converted)
         target = converted
-    if not target.exists():
-        raise SceneError("run", str(target), "no such file or folder")
-    open_viewer(target)
+    shown = viewer.start("web" if args.web else "desktop", target)
+    if shown.web_url:
+        print(f"serving {target} at {shown.web_url} (stop it with: kill {shown.process.pid})")
+    else:
+        print(f"opened {target} in the Rerun viewer")
     return 0
 
 

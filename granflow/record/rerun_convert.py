@@ -1,12 +1,10 @@
 """Turn a run record (an MCAP file's reader, or any object with the same interface) into a
-Rerun ``.rrd``; read positions back out of one; open one in the Rerun viewer."""
+Rerun ``.rrd``; read positions back out of one."""
 
 from __future__ import annotations
 
 import itertools
 import os
-import subprocess
-import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -163,13 +161,3 @@ def read_rrd_points(path: str | Path, entity: str = rl.PARTICLES) -> dict[int, n
     if hasattr(rr, "chunk") and hasattr(rr.chunk, "RrdReader"):
         return _points_from_chunks(path, entity)
     return _points_from_dataframe(path, entity)
-
-
-def open_viewer(path: str | Path) -> None:
-    """Start the Rerun viewer on an .rrd (or on ``run.rrd`` in a run folder) and return."""
-    target = Path(path)
-    if target.is_dir():
-        target = target / "run.rrd"
-    if not target.is_file():
-        raise FileNotFoundError(target)
-    subprocess.Popen([sys.executable, "-m", "rerun_cli", str(target)], start_new_session=True)

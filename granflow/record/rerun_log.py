@@ -69,8 +69,9 @@ _EVENT_IDS_SHOWN = 8
 _BAR_STEPS = 32
 _BAR_WIDTH = 2.0
 _BAR_GAP = 3.0
+_LABEL_ROOM = 0.12  # of the walls' width, right of the bar
 # One fixed colour per plot line, cycled (Tableau 10).
-_SERIES_RGB = np.array(
+SERIES_RGB = np.array(
     [
         [31, 119, 180],
         [255, 127, 14],
@@ -181,9 +182,9 @@ def legend_labels(
         return [f"{high:g} neighbours", f"{low:g} neighbours"]
     unit = "m/s" if units == "si" else "d0/s"
     if fixed:
-        return [f"|v| = {high:.3g} {unit}", f"|v| = {low:.3g} {unit}"]
-    top, bottom = (f"{p:g}th percentile" for p in reversed(SPEED_PERCENTILES))
-    return [f"|v| = {high:.3g} {unit} ({top})", f"|v| = {low:.3g} {unit} ({bottom})"]
+        return [f"|v| {high:.3g} {unit}", f"|v| {low:.3g} {unit}"]
+    top, bottom = (f"p{p:g}" for p in reversed(SPEED_PERCENTILES))
+    return [f"|v| {top}: {high:.3g} {unit}", f"|v| {bottom}: {low:.3g} {unit}"]
 
 
 # -- the recording ------------------------------------------------------------------------
@@ -219,7 +220,8 @@ def view_bounds(info: RunInfo) -> rrb.VisualBounds2D | None:
     if extent is None or ends is None:
         return None
     low, high = extent
-    right = ends[0].real + 0.5 * _BAR_WIDTH
+    # Room for the labels, which are centred on the bar.
+    right = ends[0].real + 0.5 * _BAR_WIDTH + _LABEL_ROOM * (high.real - low.real)
     # The view shows ``world`` with y flipped: its y range is minus the walls'.
     return rrb.VisualBounds2D(
         x_range=[low.real - 1.0, right + 1.0], y_range=[-high.imag - 1.0, -low.imag + 1.0]
@@ -368,17 +370,15 @@ def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameSt
         labels = legend_labels(
             low, high, style.color_by, style.units, fixed=style.speed_scale is not None
         )
-        ends = np.array([style.legend[1], style.legend[0]])
-        rec.log(
-            LEGEND_LABELS,
-            rr.Points2D(_xy(ends + _BAR_WIDTH), radii=0.0, labels=labels, show_labels=True),
-        )
+        bottom, top = style.legend
+        at = np.array([top + 1j * _BAR_WIDTH, bottom - 1j * _BAR_WIDTH])
+        rec.log(LEGEND_LABELS, rr.Points2D(_xy(at), radii=0.0, labels=labels, show_labels=True))
 
 
 def log_series_names(rec: rr.RecordingStream, names: Iterable[str], root: str = STATS) -> None:
     """Name and colour the plot lines (static ``SeriesLines``) of the statistics ``names``."""
     for k, name in enumerate(names):
-        color = _SERIES_RGB[k % len(_SERIES_RGB)]
+        color = SERIES_RGB[k % len(SERIES_RGB)]
         rec.log(f"{root}/{_path_part(name)}", rr.SeriesLines(names=name, colors=color), static=True)
 
 

@@ -1,0 +1,136 @@
+"""Start a Rerun viewer for a recording or a live stream: the desktop viewer where there is a
+display, else the web viewer served on 127.0.0.1. The viewer runs in its own process, so
+closing it (or never opening the web page) leaves a run alone."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from urllib.parse import quote
+
+from ..errors import GranflowError
+
+HOST = "127.0.0.1"
+MODES = ("desktop", "web")
+START_TIMEOUT_S = 30.0
+# Data the viewer's server keeps for a browser that connects late (the oldest goes first).
+SERVER_MEMORY_LIMIT = "25%"
+
+
+class ViewerError(GranflowError):
+    """A viewer that cannot start (exit code 2)."""
+
+    exit_code = 2
+
+
+@dataclass
+class Viewer:
+    """A running viewer process: where a recording streams to and what a browser opens."""
+
+    process: subprocess.Popen[bytes]
+    grpc_url: str
+    web_url: str | None = None
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Stop the viewer process (and its process group) by its id."""
+        if self.process.poll() is not None:
+            return
+        os.killpg(self.process.pid, signal.SIGTERM)
+        try:
+            self.process.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait()
+
+
+def has_display() -> bool:
+    """Whether a desktop viewer could open a window here ($DISPLAY or $WAYLAND_DISPLAY)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def default_mode() -> str:
+    """ "desktop" where there is a display, else "web"."""
+    return "desktop" if has_display() else "web"
+
+
+def rerun_binary() -> str:
+    """The Rerun viewer binary of the installed rerun-sdk (``RERUN_CLI_PATH`` overrides)."""
+    if "RERUN_CLI_PATH" in os.environ:
+        return os.environ["RERUN_CLI_PATH"]
+    import rerun_cli
+
+    return str(Path(rerun_cli.__file__).parent / "rerun")
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free now."""
+    with socket.socket() as sock:
+        sock.bind((HOST, 0))
+        return int(sock.getsockname()[1])
+
+
+def _listening(port: int) -> bool:
+    with socket.socket() as sock:
+        sock.settimeout(0.5)
+        return sock.connect_ex((HOST, port)) == 0
+
+
+def _start(args: list[str], ports: list[int], what: str) -> subprocess.Popen[bytes]:
+    """Start the viewer binary with ``args``; return once it listens on all ``ports``."""
+    process = subprocess.Popen(
+        [rerun_binary(), *args],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while not all(_listening(port) for port in ports):
+        if process.poll() is not None:
+            lines = (process.stderr.read() if process.stderr else b"").decode(errors="replace")
+            last = [line for line in lines.splitlines() if line.strip()][-1:] or ["no output"]
+            raise ViewerError(f"the {what} did not start: {last[0].strip()}")
+        if time.monotonic() > deadline:
+            Viewer(process, "").stop()
+            raise ViewerError(f"the {what} did not listen within {START_TIMEOUT_S:.0f} s")
+        time.sleep(0.1)
+    if process.stderr is not None:  # nothing reads it from now on
+        process.stderr.close()
+    return process
+
+
+def start_web(source: Path | None = None) -> Viewer:
+    """Serve the web viewer and a gRPC server on 127.0.0.1, holding ``source`` (an .rrd)
+    or waiting for a stream; the web page's URL is ``web_url``."""
+    grpc_port, web_port = free_port(), free_port()
+    args = ["--serve-web", "--bind", HOST, "--port", str(grpc_port)]
+    args += ["--web-viewer-port", str(web_port), "--server-memory-limit", SERVER_MEMORY_LIMIT]
+    process = _start(args + ([str(source)] if source else []), [grpc_port, web_port], "web viewer")
+    grpc_url = f"rerun+http://{HOST}:{grpc_port}/proxy"
+    return Viewer(process, grpc_url, f"http://{HOST}:{web_port}/?url={quote(grpc_url, safe='')}")
+
+
+def start_desktop(source: Path | None = None) -> Viewer:
+    """Open the desktop viewer on ``source`` (an .rrd) or waiting for a stream; a
+    ``ViewerError`` where there is no display."""
+    if not has_display():
+        raise ViewerError(
+            "no display ($DISPLAY and $WAYLAND_DISPLAY are unset) for the desktop viewer; "
+            "use --web to watch in a browser"
+        )
+    port = free_port()
+    args = ["--bind", HOST, "--port", str(port)] + ([str(source)] if source else [])
+    process = _start(args, [port], "desktop viewer")
+    return Viewer(process, f"rerun+http://{HOST}:{port}/proxy")
+
+
+def start(mode: str, source: Path | None = None) -> Viewer:
+    """``start_web`` or ``start_desktop``, by ``mode`` ("web" or "desktop")."""
+    if mode not in MODES:
+        raise ViewerError(f"the viewer must be one of {MODES}, not {mode!r}")
+    return start_web(source) if mode == "web" else start_desktop(source)
