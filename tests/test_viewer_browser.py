@@ -1,5 +1,6 @@
-"""A real browser on the web viewer: a short run served on 127.0.0.1, opened in headless
-Chromium over the DevTools protocol, its screenshot checked against the record."""
+"""A real browser on the web viewer: headless Chromium, driven over the DevTools protocol,
+opens the web viewer served on 127.0.0.1; a short run streams to it; the screenshot is
+checked against the run's MCAP record."""
 
 from __future__ import annotations
 
@@ -12,9 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from devtools import CHROMIUM, Browser
+from granflow_builtins.record_mcap import McapRecorder
+from granflow_builtins.record_rerun import RerunRecorder
 from scipy import ndimage
 
-from granflow.cli import main
+import granflow
 from granflow.record import rerun_log as rl
 from granflow.record import viewer
 from granflow.record.mcap_io import read_record
@@ -36,18 +39,25 @@ INK = 60
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("browser") / "run"
-    assert main(["run", "small_hopper", "--steps", str(STEPS), "--out", str(out), "--quiet"]) == 0
-    return out
+    return tmp_path_factory.mktemp("browser") / "run"
 
 
 @pytest.fixture(scope="module")
 def screenshot(run_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[np.ndarray]:
-    served = viewer.start_web(run_dir / "run.rrd")
+    """The page of a web viewer opened before the run, that the run streams to."""
+    served = viewer.start_web()
     browser = None
     try:
         browser = Browser(tmp_path_factory.mktemp("profile"), WIDTH, HEIGHT)
         browser.open(str(served.web_url))
+        _wait_for_page(browser)
+        sim = granflow.Simulation(
+            granflow.load_scene("small_hopper"),
+            observers=[McapRecorder(), RerunRecorder(stream_to=served.grpc_url)],
+            output_dir=run_dir,
+        )
+        sim.run(STEPS)
+        sim.finish()
         yield _settled(browser)
     finally:
         if browser is not None:
@@ -55,6 +65,17 @@ def screenshot(run_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Itera
         served.stop()
     assert browser is not None and browser.process.poll() is not None
     assert served.process.poll() is not None
+
+
+def _wait_for_page(browser: Browser) -> None:
+    """Until the viewer's page has drawn anything at all."""
+    deadline = time.monotonic() + RENDER_TIMEOUT_S
+    while time.monotonic() < deadline:
+        shot = np.asarray(Image.open(io.BytesIO(browser.screenshot())).convert("RGB"))
+        if _ink(shot).any():
+            return
+        time.sleep(1.0)
+    pytest.fail(f"the web viewer's page stayed blank for {RENDER_TIMEOUT_S:.0f} s")
 
 
 def _settled(browser: Browser) -> np.ndarray:

@@ -69,9 +69,12 @@ def convert_record(
         rl.log_run_info(rec, info, step, t, lines=not callable(history))
         if callable(history):
             dt = float(info.scene.get("scene", {}).get("dt", 0.0))
+            logged = False
             for wall_step, segments in history():
-                rl.set_time(rec, wall_step, wall_step * dt)
-                rl.log_line_walls(rec, segments)
+                if logged or len(segments):  # as live: no line walls, nothing logged
+                    rl.set_time(rec, wall_step, wall_step * dt)
+                    rl.log_line_walls(rec, segments)
+                    logged = True
         if first_frame is not None:
             for frame in itertools.chain([first_frame], frames):
                 rl.log_frame(rec, frame, style)

@@ -52,7 +52,7 @@ MEASUREMENTS = "measurements"
 EVENTS = "events"
 RUN = "run"
 COLOR_MODES = ("speed", "density")
-FLUSH_TIMEOUT_S = 10.0
+FLUSH_TIMEOUT_S = 3.0
 
 # Neighbours counted for the density colouring: centres closer than this many mean
 # diameters of the pair. In a hexagonal packing that is the first shell only (6).
