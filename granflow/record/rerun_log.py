@@ -70,6 +70,8 @@ _BAR_STEPS = 32
 _BAR_WIDTH = 2.0
 _BAR_GAP = 3.0
 _LABEL_ROOM = 0.12  # of the walls' width, right of the bar
+_LABEL_OFFSET = 0.08  # of the bar's length, above and below it
+_MARGIN = 0.03  # of the walls' larger extent, around the view
 # One fixed colour per plot line, cycled (Tableau 10).
 SERIES_RGB = np.array(
     [
@@ -204,27 +206,29 @@ def wall_extent(info: RunInfo) -> tuple[complex, complex] | None:
 
 
 def legend_ends(info: RunInfo) -> tuple[complex, complex] | None:
-    """The bottom and the top of the colour bar: to the right of the walls, over the lower
-    half of their height; None without walls."""
+    """The bottom and the top of the colour bar: to the right of the walls, from a tenth
+    to a half of their height; None without walls."""
     extent = wall_extent(info)
     if extent is None:
         return None
     low, high = extent
-    x = high.real + _BAR_GAP + 0.5 * _BAR_WIDTH
-    return complex(x, low.imag), complex(x, low.imag + 0.5 * (high.imag - low.imag))
+    x, h = high.real + _BAR_GAP + 0.5 * _BAR_WIDTH, high.imag - low.imag
+    return complex(x, low.imag + 0.1 * h), complex(x, low.imag + 0.5 * h)
 
 
 def view_bounds(info: RunInfo) -> rrb.VisualBounds2D | None:
-    """The 2D view's visible range: the walls and the colour bar, with a margin of 1."""
+    """The 2D view's visible range: the walls and the colour bar, with a margin."""
     extent, ends = wall_extent(info), legend_ends(info)
     if extent is None or ends is None:
         return None
     low, high = extent
+    margin = _MARGIN * max(high.real - low.real, high.imag - low.imag)
     # Room for the labels, which are centred on the bar.
     right = ends[0].real + 0.5 * _BAR_WIDTH + _LABEL_ROOM * (high.real - low.real)
     # The view shows ``world`` with y flipped: its y range is minus the walls'.
     return rrb.VisualBounds2D(
-        x_range=[low.real - 1.0, right + 1.0], y_range=[-high.imag - 1.0, -low.imag + 1.0]
+        x_range=[low.real - margin, right + margin],
+        y_range=[-high.imag - margin, -low.imag + margin],
     )
 
 
@@ -371,7 +375,8 @@ def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameSt
             low, high, style.color_by, style.units, fixed=style.speed_scale is not None
         )
         bottom, top = style.legend
-        at = np.array([top + 1j * _BAR_WIDTH, bottom - 1j * _BAR_WIDTH])
+        offset = _LABEL_OFFSET * (top - bottom)
+        at = np.array([top + offset, bottom - offset])
         rec.log(LEGEND_LABELS, rr.Points2D(_xy(at), radii=0.0, labels=labels, show_labels=True))
 
 
