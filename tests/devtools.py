@@ -31,14 +31,17 @@ FLAGS = [
 
 
 class Browser:
-    """One headless Chromium with one page, stopped by its process id on ``close``."""
+    """One headless Chromium showing ``url`` in its one page, stopped by its process id on
+    ``close``."""
 
-    def __init__(self, profile: Path, width: int, height: int, timeout_s: float = 30.0) -> None:
+    def __init__(
+        self, profile: Path, url: str, width: int, height: int, timeout_s: float = 30.0
+    ) -> None:
         import websocket
 
         self.process = subprocess.Popen(
             [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", f"--window-size={width},{height}"]
-            + ["about:blank"],
+            + [url],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -92,12 +95,16 @@ class Browser:
                     raise RuntimeError(f"{method}: {reply['error']}")
                 return dict(reply.get("result", {}))
 
-    def open(self, url: str) -> None:
-        """Navigate the page to ``url``."""
-        self.call("Page.navigate", url=url)
+    def screenshot(self, tries: int = 10) -> bytes:
+        """The page as PNG bytes (asked again while the page is between two renderers)."""
+        for _ in range(tries - 1):
+            try:
+                return self._screenshot()
+            except RuntimeError:
+                time.sleep(1.0)
+        return self._screenshot()
 
-    def screenshot(self) -> bytes:
-        """The page as PNG bytes."""
+    def _screenshot(self) -> bytes:
         return base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"])
 
     def close(self) -> None:

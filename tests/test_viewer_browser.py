@@ -48,8 +48,7 @@ def screenshot(run_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Itera
     served = viewer.start_web()
     browser = None
     try:
-        browser = Browser(tmp_path_factory.mktemp("profile"), WIDTH, HEIGHT)
-        browser.open(str(served.web_url))
+        browser = Browser(tmp_path_factory.mktemp("profile"), str(served.web_url), WIDTH, HEIGHT)
         _wait_for_page(browser)
         sim = granflow.Simulation(
             granflow.load_scene("small_hopper"),

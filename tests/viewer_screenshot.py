@@ -23,9 +23,8 @@ def screenshot(scene: str, steps: int, out: Path) -> None:
     the page at ``out`` once the run has ended."""
     served = viewer.start_web()
     with tempfile.TemporaryDirectory() as tmp:
-        browser = Browser(Path(tmp) / "profile", WIDTH, HEIGHT)
+        browser = Browser(Path(tmp) / "profile", str(served.web_url), WIDTH, HEIGHT)
         try:
-            browser.open(str(served.web_url))
             time.sleep(SETTLE_S)
             sim = granflow.Simulation(
                 granflow.load_scene(scene),
