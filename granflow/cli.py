@@ -9,6 +9,7 @@ import argparse
 import sys
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from . import __version__
 from .errors import GranflowError, SceneError
@@ -17,6 +18,9 @@ from .plugins import KINDS, default_manager
 from .progress import Progress
 from .scene import Scene, builtin_scene_names
 from .simulation import Simulation
+
+if TYPE_CHECKING:
+    from .record.viewer import Viewer
 
 
 def _add_set_option(parser: argparse.ArgumentParser) -> None:
@@ -204,7 +208,12 @@ def _run(args: argparse.Namespace) -> int:
         else:
             sim.observers.extend(progress)
         live = _live_viewer(sim, args.view) if args.view else None
-        sim.start()
+        try:
+            sim.start()
+        except BaseException:  # a refused pre-flight check: nothing to watch
+            if live is not None:
+                live.stop()
+            raise
     for warning in caught:
         print(f"granflow: warning: {warning.message}", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
@@ -221,7 +230,7 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _live_viewer(sim: Simulation, mode: str):  # noqa: ANN202 - a record.viewer.Viewer
+def _live_viewer(sim: Simulation, mode: str) -> Viewer:
     """Start a viewer and point the run's Rerun recorder at it."""
     from .record import viewer
 

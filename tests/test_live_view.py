@@ -62,7 +62,6 @@ def _run(out: Path | None, **rerun: Any) -> granflow.Simulation:
     return sim
 
 
-@pytest.mark.skipif(not hasattr(rr, "chunk"), reason="needs rerun.chunk")
 def test_live_and_converted_recordings_hold_the_same(tmp_path: Path) -> None:
     _run(tmp_path)
     from granflow.record.mcap_io import read_record

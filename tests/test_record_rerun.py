@@ -9,10 +9,12 @@ from typing import Any
 import numpy as np
 import pytest
 import rerun as rr
+import rerun.blueprint as rrb
 from granflow_builtins.record_rerun import RerunRecorder
 
 import granflow
 from granflow.errors import SceneError
+from granflow.record import colors, layout
 from granflow.record import rerun_log as rl
 from granflow.record.memory import MemoryRecord
 from granflow.record.model import Frame, RunInfo, Statistics
@@ -20,10 +22,6 @@ from granflow.record.rerun_convert import convert_record, read_rrd_points
 
 STEPS = 300
 EVERY = 50
-
-# Reading single columns back uses the chunk API (rerun-sdk 0.41 has it); positions are read
-# by ``read_rrd_points``, which also works with the older ``rerun.dataframe``.
-chunk_api = pytest.mark.skipif(not hasattr(rr, "chunk"), reason="needs rerun.chunk")
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -90,7 +88,6 @@ def test_live_recorder_holds_the_frames_and_positions(live_run: tuple[Path, Memo
     _assert_same_points(read_rrd_points(path), frames)
 
 
-@chunk_api
 def test_live_recorder_logs_ids_statistics_events_walls_and_time(
     live_run: tuple[Path, MemoryRecord],
 ) -> None:
@@ -135,7 +132,6 @@ def _view_kinds(path: Path) -> list[str]:
     return kinds
 
 
-@chunk_api
 def test_blueprint_is_present(live_run: tuple[Path, MemoryRecord]) -> None:
     path, keep = live_run
     assert len(rr.chunk.RrdReader(path).blueprints()) == 1
@@ -151,15 +147,13 @@ def test_converter_matches_the_record(live_run: tuple[Path, MemoryRecord], tmp_p
     assert out == tmp_path / "converted.rrd" and out.is_file()
     assert [p.name for p in tmp_path.iterdir()] == ["converted.rrd"]  # no temporary left
     _assert_same_points(read_rrd_points(out), list(keep.frames()))
-    if hasattr(rr, "chunk"):
-        assert rr.chunk.RrdReader(out).recordings()[0].recording_id == "stand-in"
-        kinds = _view_kinds(out)
-        assert kinds.count("2D") == 1 and kinds.count("TimeSeries") == 5
-        texts = _column(out, "/" + rl.EVENTS, "TextLog:text")
-        assert len(texts) == len({e["step"] for e in keep.events()})
+    assert rr.chunk.RrdReader(out).recordings()[0].recording_id == "stand-in"
+    kinds = _view_kinds(out)
+    assert kinds.count("2D") == 1 and kinds.count("TimeSeries") == 5
+    texts = _column(out, "/" + rl.EVENTS, "TextLog:text")
+    assert len(texts) == len({e["step"] for e in keep.events()})
 
 
-@chunk_api
 def test_converter_on_a_synthetic_record(tmp_path: Path) -> None:
     rng = np.random.default_rng(1)
     pos = [rng.normal(size=5) + 1j * rng.normal(size=5) for _ in range(3)]
@@ -204,21 +198,20 @@ def test_converter_on_a_synthetic_record(tmp_path: Path) -> None:
     }
 
 
-@chunk_api
 def test_color_by_density(tmp_path: Path) -> None:
     keep, _ = _run(granflow.load_scene("small_hopper"), tmp_path, color_by="density", every=150)
-    colors = _column(tmp_path / "run.rrd", "/" + rl.PARTICLES, "Points2D:colors")
+    logged = _column(tmp_path / "run.rrd", "/" + rl.PARTICLES, "Points2D:colors")
     frames = list(keep.frames())
-    assert sorted(colors) == [f.step for f in frames]
+    assert sorted(logged) == [f.step for f in frames]
     for frame in frames:
-        want = rl.particle_colors(frame, "density")
+        want = colors.particle_colors(frame, "density")
         packed = (want[:, 0].astype(np.uint32) << 24) | (want[:, 1].astype(np.uint32) << 16)
         packed |= (want[:, 2].astype(np.uint32) << 8) | 0xFF
-        np.testing.assert_array_equal(np.asarray(colors[frame.step], np.uint32), packed)
+        np.testing.assert_array_equal(np.asarray(logged[frame.step], np.uint32), packed)
     # At the start every particle is at rest (one speed colour) but not equally crowded.
-    start = np.asarray(colors[0])
+    start = np.asarray(logged[0])
     assert len(np.unique(start)) > 1
-    assert len(np.unique(rl.particle_colors(frames[0], "speed"), axis=0)) == 1
+    assert len(np.unique(colors.particle_colors(frames[0], "speed"), axis=0)) == 1
 
 
 def test_neighbour_counts_on_a_hexagonal_patch() -> None:
@@ -226,13 +219,12 @@ def test_neighbour_counts_on_a_hexagonal_patch() -> None:
     ring = list(np.exp(1j * np.pi / 3 * np.arange(6)))
     far = [10 + 0j]
     pos = np.array(centre + ring + far)
-    counts = rl.neighbour_counts(pos, np.ones(len(pos)))
+    counts = colors.neighbour_counts(pos, np.ones(len(pos)))
     # Centre: 6; each ring disc: the centre and two ring neighbours; the far one: none.
     np.testing.assert_array_equal(counts, [6, 3, 3, 3, 3, 3, 3, 0])
-    assert rl.neighbour_counts(np.array([0j]), np.ones(1)).tolist() == [0]
+    assert colors.neighbour_counts(np.array([0j]), np.ones(1)).tolist() == [0]
 
 
-@chunk_api
 def test_gate_walls_come_and_go(tmp_path: Path) -> None:
     scene = granflow.load_scene("small_hopper", ["sources.outlet.opens_at=0.02"])  # step 100
     _run(scene, tmp_path, every=EVERY)
@@ -252,7 +244,7 @@ def test_bad_parameters() -> None:
     with pytest.raises(SceneError):
         RerunRecorder(every=0)
     with pytest.raises(ValueError):
-        rl.particle_colors(
+        colors.particle_colors(
             Frame(0, 0.0, np.arange(1), np.zeros(1, complex), np.zeros(1, complex), np.ones(1)),
             "pressure",
         )
@@ -263,7 +255,6 @@ def test_read_rrd_points_missing_file(tmp_path: Path) -> None:
         read_rrd_points(tmp_path / "absent.rrd")
 
 
-@chunk_api
 @pytest.mark.skipif(not hasattr(granflow.Simulation, "publish"), reason="no publish")
 def test_published_measurements_become_series(tmp_path: Path) -> None:
     class Publisher(granflow.Observer):
@@ -296,3 +287,59 @@ def test_final_frame_off_the_grid(tmp_path: Path) -> None:
     points = read_rrd_points(tmp_path / "run.rrd")
     assert sorted(points) == [0, 100, 130]
     np.testing.assert_array_equal(points[130].imag, final.pos.imag.astype(np.float32))
+
+
+def _blueprint_column(path: Path, column: str) -> list[Any]:
+    """Every value of one column of the file's blueprint."""
+    values: list[Any] = []
+    for chunk in _chunks(path, None, blueprint=True):
+        batch = chunk.to_record_batch()
+        if column in batch.schema.names:
+            values += [v for row in batch.column(column).to_pylist() for v in row]
+    return values
+
+
+def test_blueprint_shows_the_whole_run_with_the_time_panel_collapsed(
+    live_run: tuple[Path, MemoryRecord],
+) -> None:
+    path, keep = live_run
+    plots = len(next(keep.statistics()).values) + 1
+    links = _blueprint_column(path, "TimeAxis:link")
+    assert links == [rrb.components.LinkAxis.Independent.value] * plots
+    unbounded = {"start": None, "end": None}  # infinite on both sides
+    assert _blueprint_column(path, "TimeAxis:view_range") == [unbounded] * plots
+    ranges = _blueprint_column(path, "VisibleTimeRanges:ranges")
+    assert ranges == [{"timeline": rl.STEP, "range": unbounded}] * plots
+    collapsed = rrb.components.PanelState.Collapsed.value
+    assert _blueprint_column(path, "TimePanelBlueprint:state") == [collapsed]
+
+
+def test_speed_colours_span_the_frames_percentiles() -> None:
+    speed = np.linspace(0.0, 10.0, 101)
+    frame = Frame(0, 0.0, np.arange(101), np.zeros(101, complex), speed + 0j, np.ones(101))
+    low, high = colors.color_range(frame)
+    assert (low, high) == pytest.approx((0.5, 9.5))
+    rgb = colors.particle_colors(frame)
+    # Below the 5th percentile all dark, above the 95th all bright, a gradient between.
+    assert (rgb[speed <= low] == rgb[0]).all() and (rgb[speed >= high] == rgb[-1]).all()
+    assert len(np.unique(rgb[(speed > low) & (speed < high)], axis=0)) > 20
+    assert colors.color_range(frame, speed_scale=4.0) == (0.0, 4.0)
+    assert colors.legend_labels(low, high, "speed", "paper") == [
+        "|v| p95: 9.5 d0/s",
+        "|v| p5: 0.5 d0/s",
+    ]
+    assert colors.legend_labels(0.0, 6.0, "density", "si") == ["6 neighbours", "0 neighbours"]
+
+
+def test_colour_bar_and_view_around_the_walls(live_run: tuple[Path, MemoryRecord]) -> None:
+    path, keep = live_run
+    assert keep.info is not None
+    (w_low, w_high) = layout.wall_extent(keep.info)  # type: ignore[misc]
+    bottom, top = layout.legend_ends(keep.info)  # type: ignore[misc]
+    v_low, v_high = layout.view_range(keep.info)  # type: ignore[misc]
+    assert w_high.real < bottom.real == top.real < v_high.real
+    assert w_low.imag < bottom.imag < top.imag < w_high.imag
+    assert v_low.real < w_low.real and v_low.imag < w_low.imag and v_high.imag > w_high.imag
+    labels = _column(path, "/" + rl.LEGEND_LABELS, "Points2D:labels")
+    assert sorted(labels) == list(range(0, STEPS + 1, EVERY))
+    assert labels[STEPS][0].startswith("|v| p95:") and labels[STEPS][1].startswith("|v| p5:")

@@ -18,8 +18,8 @@ from granflow_builtins.record_rerun import RerunRecorder
 from scipy import ndimage
 
 import granflow
+from granflow.record import colors, layout, viewer
 from granflow.record import rerun_log as rl
-from granflow.record import viewer
 from granflow.record.mcap_io import read_record
 from granflow.record.model import Frame, RunInfo
 
@@ -134,7 +134,7 @@ def _to_pixels(z: np.ndarray, fit: tuple[float, float, float]) -> np.ndarray:
 def _first_guess(ink: np.ndarray, info: RunInfo) -> tuple[float, float, float]:
     """The mapping that puts the walls' extent on the first block of inked columns (the
     colour bar comes after a blank gap) with the topmost wall disc on the topmost ink."""
-    low, high = rl.wall_extent(info)  # type: ignore[misc]
+    low, high = layout.wall_extent(info)  # type: ignore[misc]
     columns = np.flatnonzero(ink.any(axis=0))
     gaps = np.flatnonzero(np.diff(columns) > 1)
     x0, x1 = columns[0], columns[gaps[0]] if len(gaps) else columns[-1]
@@ -182,7 +182,7 @@ def test_discs_of_the_final_frame_sit_at_their_places_and_radii(
     rows = np.clip(np.rint(pixels[n_walls:].imag).astype(int), 0, ink.shape[0] - 1)
     cols = np.clip(np.rint(pixels[n_walls:].real).astype(int), 0, ink.shape[1] - 1)
     seen = _panel(screenshot)[rows, cols].astype(int)
-    want = rl.particle_colors(frame).astype(int)
+    want = colors.particle_colors(frame).astype(int)
     assert np.median(np.abs(seen - want).max(axis=1)) <= 40
 
 

@@ -99,7 +99,7 @@ def convert_record(
 
 
 def _points_from_chunks(path: Path, entity: str) -> dict[int, np.ndarray]:
-    """Newer rerun-sdk (0.41 has it): the chunk API (``rerun.chunk.RrdReader``), as Arrow."""
+    """Step -> positions of ``entity``, through the chunk API (``rerun.chunk.RrdReader``)."""
     import rerun as rr
 
     target = "/" + entity.strip("/")
@@ -121,25 +121,6 @@ def _points_from_chunks(path: Path, entity: str) -> dict[int, np.ndarray]:
     return {step: part for _, step, part in rows}
 
 
-def _points_from_dataframe(path: Path, entity: str) -> dict[int, np.ndarray]:
-    """Older rerun-sdk (0.22 and 0.24 tried): ``rerun.dataframe``, gone by 0.41."""
-    import rerun as rr
-
-    target = "/" + entity.strip("/")
-    recording = rr.dataframe.load_recording(str(path))
-    table = recording.view(index=rl.STEP, contents=target).select().read_all()
-    names = [
-        n
-        for n in table.column_names
-        if n.startswith(target + ":") and n.endswith(("Position2D", "Points2D:positions"))
-    ]
-    if not names:
-        return {}
-    steps = table.column(rl.STEP).to_numpy()
-    parts = _split_rows(table.column(names[0]).combine_chunks())
-    return {int(s): p for s, p in zip(steps, parts, strict=True) if p is not None}
-
-
 def _split_rows(lists: pa.Array) -> list[np.ndarray | None]:
     """An Arrow list<fixed_size_list<float, 2>> column as one complex array per row (None
     where the row holds no positions)."""
@@ -156,11 +137,7 @@ def _split_rows(lists: pa.Array) -> list[np.ndarray | None]:
 def read_rrd_points(path: str | Path, entity: str = rl.PARTICLES) -> dict[int, np.ndarray]:
     """Step -> particle positions (complex x + iy, float32 precision) in an .rrd file, for
     each step at which ``entity`` holds points (the last logged, should a step repeat)."""
-    import rerun as rr
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(path)
-    if hasattr(rr, "chunk") and hasattr(rr.chunk, "RrdReader"):
-        return _points_from_chunks(path, entity)
-    return _points_from_dataframe(path, entity)
+    return _points_from_chunks(path, entity)

@@ -13,7 +13,7 @@ Entity paths (all under one recording):
 - ``world/legend/bar``: a static colour bar to the right of the walls; ``world/legend/labels``:
   ``Points2D`` whose labels give the values at its ends, one row per frame.
 - ``stats/NAME``: ``Scalars``, one entity per statistic.
-- ``measurements/TOPIC/NAME``: ``Scalars`` of what observers publish (live runs only).
+- ``measurements/TOPIC/NAME``: ``Scalars`` of the numbers observers publish.
 - ``events``: ``TextLog``, one line per event.
 - ``run``: a static ``TextDocument`` with the run id, version, units and scene.
 
@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from scipy.spatial import cKDTree
 
+from . import colors, layout
 from .model import Frame, RunInfo, Statistics
 
 APPLICATION_ID = "granflow"
@@ -51,27 +51,12 @@ STATS = "stats"
 MEASUREMENTS = "measurements"
 EVENTS = "events"
 RUN = "run"
-COLOR_MODES = ("speed", "density")
 FLUSH_TIMEOUT_S = 3.0
-
-# Neighbours counted for the density colouring: centres closer than this many mean
-# diameters of the pair. In a hexagonal packing that is the first shell only (6).
-NEIGHBOUR_RANGE = 1.5
-DENSITY_FULL = 6.0
-# The speed colour scale runs between these percentiles of the frame's speeds.
-SPEED_PERCENTILES = (5.0, 95.0)
 
 WALL_COLOR = np.array([150, 150, 150], np.uint8)
 LINE_COLOR = np.array([90, 90, 90], np.uint8)
 _EVENT_LEVELS = {"run_started": "INFO", "run_ended": "INFO", "inserted": "DEBUG"}
 _EVENT_IDS_SHOWN = 8
-# The colour bar: its steps, its width and its gap from the walls, in the scene's lengths.
-_BAR_STEPS = 32
-_BAR_WIDTH = 2.0
-_BAR_GAP = 3.0
-_LABEL_ROOM = 0.12  # of the walls' width, right of the bar
-_LABEL_OFFSET = 0.08  # of the bar's length, above and below it
-_MARGIN = 0.03  # of the walls' larger extent, around the view
 # One fixed colour per plot line, cycled (Tableau 10).
 SERIES_RGB = np.array(
     [
@@ -89,104 +74,14 @@ SERIES_RGB = np.array(
     np.uint8,
 )
 
-# Viridis, sampled at five points: dark (slow, loose) to bright (fast, dense).
-_CMAP_AT = np.linspace(0.0, 1.0, 5)
-_CMAP_RGB = np.array(
-    [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], float
-)
 
-
-# -- version shims ------------------------------------------------------------------------
-def _scalars(value: float) -> Any:
-    """``Scalars`` (rerun-sdk >= 0.23) or ``Scalar`` (older)."""
-    cls = getattr(rr, "Scalars", None) or rr.Scalar
-    return cls(value)
-
-
-def _path_part(name: str) -> str:
-    escape = getattr(rr, "escape_entity_path_part", None)
-    return escape(name) if escape is not None else name.replace("/", "_").replace(" ", "_")
+_path_part = rr.escape_entity_path_part  # a name as one part of an entity path
 
 
 def set_time(rec: rr.RecordingStream, step: int, t: float) -> None:
     """Point both timelines of ``rec`` at ``step`` and ``t`` (simulated seconds)."""
-    if hasattr(rec, "set_time"):
-        rec.set_time(STEP, sequence=int(step))
-        rec.set_time(TIME, duration=float(t))
-    else:  # rerun-sdk < 0.23
-        rec.set_time_sequence(STEP, int(step))
-        rec.set_time_seconds(TIME, float(t))
-
-
-# -- colours --------------------------------------------------------------------------------
-def colormap(values: np.ndarray) -> np.ndarray:
-    """(N, 3) uint8 colours for ``values`` in [0, 1] (clipped), viridis-like."""
-    v = np.clip(np.nan_to_num(np.asarray(values, float)), 0.0, 1.0)
-    rgb = np.stack([np.interp(v, _CMAP_AT, _CMAP_RGB[:, c]) for c in range(3)], axis=-1)
-    return np.rint(rgb).astype(np.uint8)
-
-
-def neighbour_counts(
-    pos: np.ndarray, diam: np.ndarray, factor: float = NEIGHBOUR_RANGE
-) -> np.ndarray:
-    """For each particle, how many other particles have their centre within
-    ``factor * (d_i + d_j) / 2`` of its own (wall discs are not counted)."""
-    n = len(pos)
-    counts = np.zeros(n, np.int64)
-    if n < 2:
-        return counts
-    xy = np.column_stack((pos.real, pos.imag))
-    pairs = cKDTree(xy).query_pairs(factor * float(diam.max()), output_type="ndarray")
-    if len(pairs) == 0:
-        return counts
-    i, j = pairs[:, 0], pairs[:, 1]
-    near = np.abs(pos[i] - pos[j]) < 0.5 * factor * (diam[i] + diam[j])
-    return np.bincount(i[near], minlength=n) + np.bincount(j[near], minlength=n)
-
-
-def color_range(
-    frame: Frame, color_by: str = "speed", speed_scale: float | None = None
-) -> tuple[float, float]:
-    """The values at the dark and the bright end of the colour scale for ``frame``: for
-    speed the 5th and 95th percentiles of its speeds (or 0 and ``speed_scale`` when given),
-    for density 0 and 6 neighbours."""
-    if color_by == "density":
-        return 0.0, DENSITY_FULL
-    if color_by != "speed":
-        raise ValueError(f"color_by must be one of {COLOR_MODES}, got {color_by!r}")
-    if speed_scale is not None:
-        return 0.0, float(speed_scale)
-    speed = np.abs(np.asarray(frame.vel))
-    if len(speed) == 0:
-        return 0.0, 0.0
-    low, high = np.percentile(speed, SPEED_PERCENTILES)
-    return float(low), float(high)
-
-
-def particle_colors(
-    frame: Frame, color_by: str = "speed", speed_scale: float | None = None
-) -> np.ndarray:
-    """(N, 3) uint8 colours: by speed or by neighbour count, on ``color_range``."""
-    low, high = color_range(frame, color_by, speed_scale)
-    if color_by == "speed":
-        values = np.abs(np.asarray(frame.vel))
-    else:
-        values = neighbour_counts(frame.pos, frame.diam)
-    span = high - low
-    return colormap((values - low) / span if span > 0 else np.zeros(len(values)))
-
-
-def legend_labels(
-    low: float, high: float, color_by: str, units: str, fixed: bool = False
-) -> list[str]:
-    """The texts at the bright (top) and the dark (bottom) end of the colour bar."""
-    if color_by == "density":
-        return [f"{high:g} neighbours", f"{low:g} neighbours"]
-    unit = "m/s" if units == "si" else "d0/s"
-    if fixed:
-        return [f"|v| {high:.3g} {unit}", f"|v| {low:.3g} {unit}"]
-    top, bottom = (f"p{p:g}" for p in reversed(SPEED_PERCENTILES))
-    return [f"|v| {top}: {high:.3g} {unit}", f"|v| {bottom}: {low:.3g} {unit}"]
+    rec.set_time(STEP, sequence=int(step))
+    rec.set_time(TIME, duration=float(t))
 
 
 # -- the recording ------------------------------------------------------------------------
@@ -195,41 +90,14 @@ def _xy(z: np.ndarray) -> np.ndarray:
     return np.column_stack((z.real, z.imag)).astype(np.float32)
 
 
-def wall_extent(info: RunInfo) -> tuple[complex, complex] | None:
-    """The lower left and upper right corners around the walls (their discs' radii
-    included), or None for a scene without walls."""
-    if not (len(info.walls_pos) or len(info.segments)):
-        return None
-    z = np.concatenate((np.asarray(info.walls_pos), np.asarray(info.segments).ravel()))
-    r = 0.5 * float(np.max(info.walls_diam, initial=0.0))
-    return complex(z.real.min() - r, z.imag.min() - r), complex(z.real.max() + r, z.imag.max() + r)
-
-
-def legend_ends(info: RunInfo) -> tuple[complex, complex] | None:
-    """The bottom and the top of the colour bar: to the right of the walls, from a tenth
-    to a half of their height; None without walls."""
-    extent = wall_extent(info)
-    if extent is None:
-        return None
-    low, high = extent
-    x, h = high.real + _BAR_GAP + 0.5 * _BAR_WIDTH, high.imag - low.imag
-    return complex(x, low.imag + 0.1 * h), complex(x, low.imag + 0.5 * h)
-
-
 def view_bounds(info: RunInfo) -> rrb.VisualBounds2D | None:
-    """The 2D view's visible range: the walls and the colour bar, with a margin."""
-    extent, ends = wall_extent(info), legend_ends(info)
-    if extent is None or ends is None:
+    """The 2D view's visible range (``layout.view_range``), None without walls."""
+    corners = layout.view_range(info)
+    if corners is None:
         return None
-    low, high = extent
-    margin = _MARGIN * max(high.real - low.real, high.imag - low.imag)
-    # Room for the labels, which are centred on the bar.
-    right = ends[0].real + 0.5 * _BAR_WIDTH + _LABEL_ROOM * (high.real - low.real)
-    # The view shows ``world`` with y flipped: its y range is minus the walls'.
-    return rrb.VisualBounds2D(
-        x_range=[low.real - margin, right + margin],
-        y_range=[-high.imag - margin, -low.imag + margin],
-    )
+    low, high = corners
+    # The view shows ``world`` with y flipped: its y range is minus the scene's.
+    return rrb.VisualBounds2D(x_range=[low.real, high.real], y_range=[-high.imag, -low.imag])
 
 
 def _whole_run() -> dict[str, Any]:
@@ -311,14 +179,16 @@ def log_run_info(
     if lines and len(info.segments):
         set_time(rec, step, t)
         log_line_walls(rec, info.segments)
-    ends = legend_ends(info)
+    ends = layout.legend_ends(info)
     if ends is not None:
         low, high = ends
-        edges = low + (high - low) * np.linspace(0.0, 1.0, _BAR_STEPS + 1)
+        edges = low + (high - low) * np.linspace(0.0, 1.0, layout.BAR_STEPS + 1)
         strips = np.stack((_xy(edges[:-1]), _xy(edges[1:])), axis=1)
-        colors = colormap((np.arange(_BAR_STEPS) + 0.5) / _BAR_STEPS)
+        steps = colors.colormap((np.arange(layout.BAR_STEPS) + 0.5) / layout.BAR_STEPS)
         rec.log(
-            LEGEND_BAR, rr.LineStrips2D(strips, colors=colors, radii=0.5 * _BAR_WIDTH), static=True
+            LEGEND_BAR,
+            rr.LineStrips2D(strips, colors=steps, radii=0.5 * layout.BAR_WIDTH),
+            static=True,
         )
     text = json.dumps(
         {"run_id": info.run_id, "version": info.version, "units": info.units, "scene": info.scene},
@@ -350,9 +220,9 @@ class FrameStyle:
         cls, info: RunInfo, color_by: str = "speed", speed_scale: float | None = None
     ) -> FrameStyle:
         """The style of a run's frames, with its colour bar beside its walls."""
-        if color_by not in COLOR_MODES:
-            raise ValueError(f"color_by must be one of {COLOR_MODES}, got {color_by!r}")
-        return cls(color_by, speed_scale, info.units, legend_ends(info))
+        if color_by not in colors.COLOR_MODES:
+            raise ValueError(f"color_by must be one of {colors.COLOR_MODES}, got {color_by!r}")
+        return cls(color_by, speed_scale, info.units, layout.legend_ends(info))
 
 
 def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameStyle()) -> None:
@@ -365,17 +235,17 @@ def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameSt
         rr.Points2D(
             _xy(frame.pos),
             radii=0.5 * np.asarray(frame.diam, np.float32),
-            colors=particle_colors(frame, style.color_by, style.speed_scale),
+            colors=colors.particle_colors(frame, style.color_by, style.speed_scale),
         ),
         *([rr.AnyValues(particle_id=ids)] if len(ids) else []),
     )
     if style.legend is not None:
-        low, high = color_range(frame, style.color_by, style.speed_scale)
-        labels = legend_labels(
+        low, high = colors.color_range(frame, style.color_by, style.speed_scale)
+        labels = colors.legend_labels(
             low, high, style.color_by, style.units, fixed=style.speed_scale is not None
         )
         bottom, top = style.legend
-        offset = _LABEL_OFFSET * (top - bottom)
+        offset = layout.LABEL_OFFSET * (top - bottom)
         at = np.array([top + offset, bottom - offset])
         rec.log(LEGEND_LABELS, rr.Points2D(_xy(at), radii=0.0, labels=labels, show_labels=True))
 
@@ -384,14 +254,18 @@ def log_series_names(rec: rr.RecordingStream, names: Iterable[str], root: str = 
     """Name and colour the plot lines (static ``SeriesLines``) of the statistics ``names``."""
     for k, name in enumerate(names):
         color = SERIES_RGB[k % len(SERIES_RGB)]
-        rec.log(f"{root}/{_path_part(name)}", rr.SeriesLines(names=name, colors=color), static=True)
+        rec.log(
+            f"{root}/{_path_part(name)}",
+            rr.SeriesLines(names=name, colors=color),
+            static=True,
+        )
 
 
 def log_statistics(rec: rr.RecordingStream, stats: Statistics) -> None:
     """Each statistic as a ``Scalars`` at ``stats/NAME``, at its step and time."""
     set_time(rec, stats.step, stats.t)
     for name, value in stats.values.items():
-        rec.log(f"{STATS}/{_path_part(name)}", _scalars(float(value)))
+        rec.log(f"{STATS}/{_path_part(name)}", rr.Scalars(float(value)))
 
 
 def log_measurement(
@@ -405,7 +279,7 @@ def log_measurement(
             isinstance(value, np.ndarray) and value.ndim == 0
         ):
             path = f"{MEASUREMENTS}/{_path_part(topic)}/{_path_part(name)}"
-            rec.log(path, _scalars(float(value)))
+            rec.log(path, rr.Scalars(float(value)))
 
 
 def event_text(event: Mapping[str, Any]) -> str:

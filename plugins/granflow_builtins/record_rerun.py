@@ -11,6 +11,7 @@ from granflow import Observer, Simulation
 from granflow.errors import require
 from granflow.events import Event
 from granflow.record import rerun_log as rl
+from granflow.record.colors import COLOR_MODES
 from granflow.record.model import Frame, RunInfo, Statistics, line_walls_of
 from granflow.record.rates import OUTFLOW_RATE, OutflowRate
 from granflow.triggers import Periodic
@@ -40,7 +41,7 @@ class RerunRecorder(Observer):
     ) -> None:
         ok = isinstance(every, int) and not isinstance(every, bool) and every >= 1
         require(ok, "every", every, "must be an integer >= 1")
-        require(color_by in rl.COLOR_MODES, "color_by", color_by, f"one of {rl.COLOR_MODES}")
+        require(color_by in COLOR_MODES, "color_by", color_by, f"one of {COLOR_MODES}")
         require(speed_scale is None or speed_scale > 0, "speed_scale", speed_scale, "must be > 0")
         self.trigger = Periodic(int(every))
         self.file = file
