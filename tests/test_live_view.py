@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
+import urllib.request
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -163,8 +166,6 @@ def test_view_of_a_folder_without_a_record_exits_2(
 def test_view_web_serves_the_run_on_localhost(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import urllib.request
-
     _run(tmp_path)
     (tmp_path / "run.rrd").unlink()  # served from the MCAP, converted on the way
     assert main(["view", str(tmp_path), "--web"]) == 0
@@ -176,9 +177,6 @@ def test_view_web_serves_the_run_on_localhost(
             assert b"<html" in page.read().lower()
         assert (tmp_path / "run.rrd").is_file()
     finally:
-        import os
-        import signal
-
         os.killpg(pid, signal.SIGTERM)
 
 
@@ -186,3 +184,18 @@ def test_run_view_needs_the_rerun_recording(capsys: pytest.CaptureFixture[str]) 
     argv = ["run", "small_hopper", "--steps", "10", "--no-record", "--view", "web"]
     assert main(argv) == 2
     assert "--view" in capsys.readouterr().err
+
+
+def test_a_viewer_that_fails_to_start_makes_view_exit_2(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    broken = tmp_path / "rerun"
+    broken.write_text("#!/bin/sh\necho 'no GPU adapter found' >&2\nexit 1\n")
+    broken.chmod(0o755)
+    monkeypatch.setenv("RERUN_CLI_PATH", str(broken))
+    monkeypatch.setenv("DISPLAY", ":0")
+    _run(tmp_path / "run")
+    for argv in (["view", str(tmp_path / "run")], ["view", str(tmp_path / "run"), "--web"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "did not start: no GPU adapter found" in err[0]

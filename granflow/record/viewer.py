@@ -8,6 +8,7 @@ import os
 import signal
 import socket
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,25 +83,25 @@ def _listening(port: int) -> bool:
 
 def _start(args: list[str], ports: list[int], what: str) -> subprocess.Popen[bytes]:
     """Start the viewer binary with ``args``; return once it listens on all ``ports``."""
-    process = subprocess.Popen(
-        [rerun_binary(), *args],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        start_new_session=True,
-    )
-    deadline = time.monotonic() + START_TIMEOUT_S
-    while not all(_listening(port) for port in ports):
-        if process.poll() is not None:
-            lines = (process.stderr.read() if process.stderr else b"").decode(errors="replace")
-            last = [line for line in lines.splitlines() if line.strip()][-1:] or ["no output"]
-            raise ViewerError(f"the {what} did not start: {last[0].strip()}")
-        if time.monotonic() > deadline:
-            Viewer(process, "").stop()
-            raise ViewerError(f"the {what} did not listen within {START_TIMEOUT_S:.0f} s")
-        time.sleep(0.1)
-    if process.stderr is not None:  # nothing reads it from now on
-        process.stderr.close()
+    with tempfile.TemporaryFile() as log:  # its messages, read should it fail to start
+        process = subprocess.Popen(
+            [rerun_binary(), *args],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=log,
+            start_new_session=True,
+        )
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while not all(_listening(port) for port in ports):
+            if process.poll() is not None:
+                log.seek(0)
+                lines = log.read().decode(errors="replace").splitlines()
+                last = [line.strip() for line in lines if line.strip()][-1:] or ["no output"]
+                raise ViewerError(f"the {what} did not start: {last[0]}")
+            if time.monotonic() > deadline:
+                Viewer(process, "").stop()
+                raise ViewerError(f"the {what} did not listen within {START_TIMEOUT_S:.0f} s")
+            time.sleep(0.1)
     return process
 
 
