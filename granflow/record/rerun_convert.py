@@ -24,8 +24,9 @@ _POSITIONS = "Points2D:positions"
 
 class Record(Protocol):
     """What ``convert_record`` reads: the run's info, frames, events and statistics (and,
-    where the record has it, ``wall_segments()``: (step, (S, 2) complex) at each change of
-    the line walls; without it the line walls of ``info`` stand for the whole run)."""
+    where the record has them, ``wall_segments()``: (step, (S, 2) complex) at each change of
+    the line walls, without which the line walls of ``info`` stand for the whole run; and
+    ``measurement_topics()`` with ``measurements(topic)``, what observers published)."""
 
     info: RunInfo
 
