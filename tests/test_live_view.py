@@ -199,3 +199,20 @@ def test_a_viewer_that_fails_to_start_makes_view_exit_2(
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "did not start: no GPU adapter found" in err[0]
+
+
+def test_run_view_web_prints_where_to_watch_and_leaves_the_viewer_up(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["run", "small_hopper", "--steps", "300", "--out", str(tmp_path), "--quiet"]
+    assert main([*argv, "--view", "web"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    url = lines[0].removeprefix("watch the run at ")
+    assert url.startswith(f"http://{viewer.HOST}:") and url in lines[-1]
+    pid = int(lines[-1].rsplit("kill ", 1)[1].rstrip(")"))
+    try:
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert b"<html" in page.read().lower()
+    finally:
+        os.killpg(pid, signal.SIGTERM)
+    assert sorted(read_rrd_points(tmp_path / "run.rrd")) == [0, 100, 200, 300]
