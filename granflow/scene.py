@@ -94,6 +94,7 @@ CORE: dict[str, dict[str, Param]] = {
         ),
     },
 }
+MAX_SKIN = 10.0  # in d0
 FILLED = ("scene", "walls", "integrator", "neighbours", "stability")
 # Tables whose other keys are a plugin's parameters, checked by the plugin.
 OPEN = {"walls", "integrator"}
@@ -180,10 +181,6 @@ class Scene:
 
     # -- construction -------------------------------------------------------------------
     @classmethod
-    def from_toml(cls, text: str, source: str = "<scene>") -> Scene:
-        return cls(parse_toml(text, source))
-
-    @classmethod
     def load(
         cls,
         name_or_path: str | Path,
@@ -220,10 +217,6 @@ class Scene:
         """A top-level table (empty if absent)."""
         return self.data.get(name, {})
 
-    def plugin_tables(self, section: str) -> dict[str, dict[str, Any]]:
-        """``[section.NAME]`` tables in file order (forces, sources, observers)."""
-        return self.table(section)
-
     # -- validation ---------------------------------------------------------------------
     def _validate(self) -> None:
         known = [*CORE, *PLUGIN_SECTIONS]
@@ -244,7 +237,14 @@ class Scene:
         self.steps, self.units, self.gravity = sc["steps"], sc["units"], sc["gravity"]
         self._validate_particles()
         self._validate_hopper()
-        self.data["neighbours"].setdefault("skin", 0.2 * self.d0)  # the skin scales with d0
+        neighbours = self.data["neighbours"]
+        neighbours.setdefault("skin", 0.2 * self.d0)  # the skin scales with d0
+        require(
+            neighbours["skin"] <= MAX_SKIN * self.d0,
+            "neighbours.skin",
+            neighbours["skin"],
+            f"must be <= {MAX_SKIN:g} d0 (a wider skin lists nearly every pair)",
+        )
         for section in PLUGIN_SECTIONS:
             for name, params in self.table(section).items():
                 require(isinstance(params, dict), f"{section}.{name}", params, "must be a table")

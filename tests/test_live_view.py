@@ -175,7 +175,7 @@ def test_view_web_serves_the_run_on_localhost(
         assert url.startswith(f"http://{viewer.HOST}:")
         with urllib.request.urlopen(url, timeout=10) as page:
             assert b"<html" in page.read().lower()
-        assert (tmp_path / "run.rrd").is_file()
+        assert (tmp_path / "run-converted.rrd").is_file()
     finally:
         os.killpg(pid, signal.SIGTERM)
 
