@@ -10,29 +10,32 @@ Entity paths (all under one recording):
 - ``world/walls/discs``: static ``Points2D`` of the fixed wall discs.
 - ``world/walls/lines``: ``LineStrips2D``, one two-point strip per line wall, logged
   whenever the set of line walls changes (gates come and go).
+- ``world/legend/bar``: a static colour bar to the right of the walls; ``world/legend/labels``:
+  ``Points2D`` whose labels give the values at its ends, one row per frame.
 - ``stats/NAME``: ``Scalars``, one entity per statistic.
-- ``measurements/TOPIC/NAME``: ``Scalars`` of what observers publish (live runs only).
+- ``measurements/TOPIC/NAME``: ``Scalars`` of the numbers observers publish.
 - ``events``: ``TextLog``, one line per event.
 - ``run``: a static ``TextDocument`` with the run id, version, units and scene.
 
 Timelines: ``step`` (a sequence) and ``time`` (a duration in simulated seconds). The
-default blueprint puts the 2D view of ``world`` on the left and, on the right, one
-time-series plot per statistic above the event log.
+default blueprint puts the 2D view of ``world`` on the left, fitted to the walls and the colour
+bar, and, on the right, one time-series plot per statistic over the whole run above the event
+log; the time panel starts collapsed.
 """
 
 from __future__ import annotations
 
-import inspect
 import json
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
-from scipy.spatial import cKDTree
 
+from . import colors, layout
 from .model import Frame, RunInfo, Statistics
 
 APPLICATION_ID = "granflow"
@@ -42,111 +45,43 @@ WORLD = "world"
 PARTICLES = "world/particles"
 WALL_DISCS = "world/walls/discs"
 WALL_LINES = "world/walls/lines"
+LEGEND_BAR = "world/legend/bar"
+LEGEND_LABELS = "world/legend/labels"
 STATS = "stats"
 MEASUREMENTS = "measurements"
 EVENTS = "events"
 RUN = "run"
-COLOR_MODES = ("speed", "density")
-
-# Neighbours counted for the density colouring: centres closer than this many mean
-# diameters of the pair. In a hexagonal packing that is the first shell only (6).
-NEIGHBOUR_RANGE = 1.5
-DENSITY_FULL = 6.0
+FLUSH_TIMEOUT_S = 3.0
 
 WALL_COLOR = np.array([150, 150, 150], np.uint8)
 LINE_COLOR = np.array([90, 90, 90], np.uint8)
 _EVENT_LEVELS = {"run_started": "INFO", "run_ended": "INFO", "inserted": "DEBUG"}
 _EVENT_IDS_SHOWN = 8
-
-# Viridis, sampled at five points: dark (slow, loose) to bright (fast, dense).
-_CMAP_AT = np.linspace(0.0, 1.0, 5)
-_CMAP_RGB = np.array(
-    [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], float
+# One fixed colour per plot line, cycled (Tableau 10).
+SERIES_RGB = np.array(
+    [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [127, 127, 127],
+        [188, 189, 34],
+        [23, 190, 207],
+    ],
+    np.uint8,
 )
 
 
-# -- version shims ------------------------------------------------------------------------
-def _scalars(value: float) -> Any:
-    """``Scalars`` (rerun-sdk >= 0.23) or ``Scalar`` (older)."""
-    cls = getattr(rr, "Scalars", None) or rr.Scalar
-    return cls(value)
-
-
-def _series_style(name: str) -> Any | None:
-    cls = getattr(rr, "SeriesLines", None) or getattr(rr, "SeriesLine", None)
-    if cls is None:
-        return None
-    try:
-        return cls(names=name)
-    except TypeError:
-        return cls(name=name)
-
-
-def _path_part(name: str) -> str:
-    escape = getattr(rr, "escape_entity_path_part", None)
-    return escape(name) if escape is not None else name.replace("/", "_").replace(" ", "_")
+_path_part = rr.escape_entity_path_part  # a name as one part of an entity path
 
 
 def set_time(rec: rr.RecordingStream, step: int, t: float) -> None:
     """Point both timelines of ``rec`` at ``step`` and ``t`` (simulated seconds)."""
-    if hasattr(rec, "set_time"):
-        rec.set_time(STEP, sequence=int(step))
-        rec.set_time(TIME, duration=float(t))
-    else:  # rerun-sdk < 0.23
-        rec.set_time_sequence(STEP, int(step))
-        rec.set_time_seconds(TIME, float(t))
-
-
-# -- colours --------------------------------------------------------------------------------
-def colormap(values: np.ndarray) -> np.ndarray:
-    """(N, 3) uint8 colours for ``values`` in [0, 1] (clipped), viridis-like."""
-    v = np.clip(np.nan_to_num(np.asarray(values, float)), 0.0, 1.0)
-    rgb = np.stack([np.interp(v, _CMAP_AT, _CMAP_RGB[:, c]) for c in range(3)], axis=-1)
-    return np.rint(rgb).astype(np.uint8)
-
-
-def neighbour_counts(
-    pos: np.ndarray, diam: np.ndarray, factor: float = NEIGHBOUR_RANGE
-) -> np.ndarray:
-    """For each particle, how many other particles have their centre within
-    ``factor * (d_i + d_j) / 2`` of its own (wall discs are not counted)."""
-    n = len(pos)
-    counts = np.zeros(n, np.int64)
-    if n < 2:
-        return counts
-    xy = np.column_stack((pos.real, pos.imag))
-    pairs = cKDTree(xy).query_pairs(factor * float(diam.max()), output_type="ndarray")
-    if len(pairs) == 0:
-        return counts
-    i, j = pairs[:, 0], pairs[:, 1]
-    near = np.abs(pos[i] - pos[j]) < 0.5 * factor * (diam[i] + diam[j])
-    return np.bincount(i[near], minlength=n) + np.bincount(j[near], minlength=n)
-
-
-def default_speed_scale(info: RunInfo) -> float:
-    """Speed at the top of the speed colour scale: sqrt(g L), with L the outlet width of
-    a hopper scene (the velocity scale of Beverloo's law) or else the height of the walls;
-    g from the scene (default 10). 1 when neither gives a length."""
-    gravity = float(info.scene.get("scene", {}).get("gravity", 10.0))
-    hopper = info.scene.get("hopper")
-    if isinstance(hopper, Mapping) and "outlet" in hopper:
-        length = float(hopper["outlet"])
-    else:
-        ys = np.concatenate(
-            (np.asarray(info.walls_pos).imag, np.asarray(info.segments).ravel().imag)
-        )
-        length = float(ys.max() - ys.min()) if len(ys) else 0.0
-    scale = float(np.sqrt(gravity * length))
-    return scale if scale > 0 else 1.0
-
-
-def particle_colors(frame: Frame, color_by: str = "speed", speed_scale: float = 1.0) -> np.ndarray:
-    """(N, 3) uint8 colours: by speed |v| / ``speed_scale`` or by neighbour count / 6."""
-    if color_by == "speed":
-        return colormap(np.abs(frame.vel) / speed_scale)
-    if color_by == "density":
-        return colormap(neighbour_counts(frame.pos, frame.diam) / DENSITY_FULL)
-    raise ValueError(f"color_by must be one of {COLOR_MODES}, got {color_by!r}")
+    rec.set_time(STEP, sequence=int(step))
+    rec.set_time(TIME, duration=float(t))
 
 
 # -- the recording ------------------------------------------------------------------------
@@ -155,54 +90,75 @@ def _xy(z: np.ndarray) -> np.ndarray:
     return np.column_stack((z.real, z.imag)).astype(np.float32)
 
 
+def view_bounds(info: RunInfo) -> rrb.VisualBounds2D | None:
+    """The 2D view's visible range (``layout.view_range``), None without walls."""
+    corners = layout.view_range(info)
+    if corners is None:
+        return None
+    low, high = corners
+    # The view shows ``world`` with y flipped: its y range is minus the scene's.
+    return rrb.VisualBounds2D(x_range=[low.real, high.real], y_range=[-high.imag, -low.imag])
+
+
+def _whole_run() -> dict[str, Any]:
+    """Time-series settings that show the whole run: an independent, unbounded time axis."""
+    infinite = rrb.TimeRangeBoundary.infinite()
+    return {
+        "axis_x": rrb.TimeAxis(
+            link=rrb.components.LinkAxis.Independent,
+            view_range=rrb.TimeRange(start=infinite, end=infinite),
+        ),
+        "time_ranges": rrb.VisibleTimeRange(STEP, start=infinite, end=infinite),
+    }
+
+
 def make_blueprint(stat_names: Iterable[str] = (), info: RunInfo | None = None) -> rrb.Blueprint:
     """The 2D view (left) beside one time-series plot per statistic and the event log."""
-    bounds = None
-    if info is not None and (len(info.walls_pos) or len(info.segments)):
-        z = np.concatenate((np.asarray(info.walls_pos), np.asarray(info.segments).ravel()))
-        pad = 1.0 + float(np.max(info.walls_diam, initial=0.0))
-        # The view shows ``world`` with y flipped: its y range is minus the walls'.
-        bounds = rrb.VisualBounds2D(
-            x_range=[float(z.real.min()) - pad, float(z.real.max()) + pad],
-            y_range=[-float(z.imag.max()) - pad, -float(z.imag.min()) + pad],
-        )
+    bounds = view_bounds(info) if info is not None else None
     spatial = rrb.Spatial2DView(
         origin="/", contents=[f"/{WORLD}/**"], name="particles", visual_bounds=bounds
     )
     names = list(stat_names)
     plots: list[Any] = [
-        rrb.TimeSeriesView(origin=f"/{STATS}/{_path_part(n)}", name=n) for n in names
-    ] or [rrb.TimeSeriesView(origin=f"/{STATS}", name="statistics")]
+        rrb.TimeSeriesView(origin=f"/{STATS}/{_path_part(n)}", name=n, **_whole_run())
+        for n in names
+    ] or [rrb.TimeSeriesView(origin=f"/{STATS}", name="statistics", **_whole_run())]
     side = rrb.Vertical(
         rrb.Grid(*plots, grid_columns=2 if len(plots) > 2 else 1),
         rrb.TextLogView(origin=f"/{EVENTS}", name="events"),
         row_shares=[3, 1],
     )
     layout = rrb.Horizontal(spatial, side, column_shares=[1, 1])
-    try:
-        time_panel = rrb.TimePanel(timeline=STEP)
-    except TypeError:  # older SDKs have no timeline here
-        return rrb.Blueprint(layout, collapse_panels=True)
+    time_panel = rrb.TimePanel(state="collapsed", timeline=STEP)
     return rrb.Blueprint(layout, time_panel, collapse_panels=True)
 
 
 def open_rrd(
-    path: Path, run_id: str, blueprint: rrb.Blueprint | None = None, name: str | None = None
+    path: Path,
+    run_id: str,
+    blueprint: rrb.Blueprint | None = None,
+    name: str | None = None,
+    stream_to: str | None = None,
 ) -> rr.RecordingStream:
-    """A new recording stream that writes to ``path`` (with ``blueprint`` as its default)."""
-    if "application_id" in inspect.signature(rr.RecordingStream.__init__).parameters:
-        rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id)
-    else:  # rerun-sdk < 0.23
-        rec = rr.new_recording(APPLICATION_ID, recording_id=run_id)
-    rec.save(str(path), default_blueprint=blueprint)
-    if name and hasattr(rec, "send_recording_name"):
+    """A new recording stream that writes to ``path`` (with ``blueprint`` as its default)
+    and, given a viewer's gRPC URL ``stream_to``, streams the same data to that viewer."""
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id)
+    if stream_to is None:
+        rec.save(str(path), default_blueprint=blueprint)
+    else:
+        rec.set_sinks(rr.FileSink(str(path)), rr.GrpcSink(stream_to), default_blueprint=blueprint)
+    if name:
         rec.send_recording_name(name)
     return rec
 
 
-def close_rrd(rec: rr.RecordingStream) -> None:
-    """Flush ``rec`` and close its file (the .rrd is complete once this returns)."""
-    rec.flush()
+def close_rrd(rec: rr.RecordingStream, timeout_s: float = FLUSH_TIMEOUT_S) -> None:
+    """Flush ``rec`` and close its file (the .rrd is complete once this returns); a viewer
+    that does not take the stream's rest within ``timeout_s`` seconds misses it."""
+    try:
+        rec.flush(timeout_sec=timeout_s)
+    except Exception:  # a viewer that went away: the file sink has flushed all the same
+        pass
     rec.disconnect()
 
 
@@ -210,7 +166,7 @@ def log_run_info(
     rec: rr.RecordingStream, info: RunInfo, step: int = 0, t: float = 0.0, lines: bool = True
 ) -> None:
     """The y flip, the wall discs (static), the line walls (at ``step``, unless ``lines`` is
-    false) and the run text."""
+    false), the colour bar (static) and the run text."""
     rec.log(WORLD, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
     if len(info.walls_pos):
         rec.log(
@@ -223,6 +179,17 @@ def log_run_info(
     if lines and len(info.segments):
         set_time(rec, step, t)
         log_line_walls(rec, info.segments)
+    ends = layout.legend_ends(info)
+    if ends is not None:
+        low, high = ends
+        edges = low + (high - low) * np.linspace(0.0, 1.0, layout.BAR_STEPS + 1)
+        strips = np.stack((_xy(edges[:-1]), _xy(edges[1:])), axis=1)
+        steps = colors.colormap((np.arange(layout.BAR_STEPS) + 0.5) / layout.BAR_STEPS)
+        rec.log(
+            LEGEND_BAR,
+            rr.LineStrips2D(strips, colors=steps, radii=0.5 * layout.BAR_WIDTH),
+            static=True,
+        )
     text = json.dumps(
         {"run_id": info.run_id, "version": info.version, "units": info.units, "scene": info.scene},
         indent=2,
@@ -238,35 +205,67 @@ def log_line_walls(rec: rr.RecordingStream, segments: np.ndarray) -> None:
     rec.log(WALL_LINES, rr.LineStrips2D(strips, colors=LINE_COLOR, radii=0.05))
 
 
-def log_frame(
-    rec: rr.RecordingStream, frame: Frame, color_by: str = "speed", speed_scale: float = 1.0
-) -> None:
-    """The particles of ``frame`` as ``Points2D`` at its step and time."""
+@dataclass(frozen=True)
+class FrameStyle:
+    """How frames are drawn: the colouring, a fixed speed scale (None: percentiles of each
+    frame), the units named in the colour bar's labels and the bar's ends (None: no bar)."""
+
+    color_by: str = "speed"
+    speed_scale: float | None = None
+    units: str = "paper"
+    legend: tuple[complex, complex] | None = None
+
+    @classmethod
+    def of(
+        cls, info: RunInfo, color_by: str = "speed", speed_scale: float | None = None
+    ) -> FrameStyle:
+        """The style of a run's frames, with its colour bar beside its walls."""
+        if color_by not in colors.COLOR_MODES:
+            raise ValueError(f"color_by must be one of {colors.COLOR_MODES}, got {color_by!r}")
+        return cls(color_by, speed_scale, info.units, layout.legend_ends(info))
+
+
+def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameStyle()) -> None:
+    """The particles of ``frame`` as ``Points2D`` at its step and time, and the values at
+    the ends of the colour bar."""
     set_time(rec, frame.step, frame.t)
+    ids = np.asarray(frame.ids, np.int64)
     rec.log(
         PARTICLES,
         rr.Points2D(
             _xy(frame.pos),
             radii=0.5 * np.asarray(frame.diam, np.float32),
-            colors=particle_colors(frame, color_by, speed_scale),
+            colors=colors.particle_colors(frame, style.color_by, style.speed_scale),
         ),
-        rr.AnyValues(particle_id=np.asarray(frame.ids, np.int64)),
+        *([rr.AnyValues(particle_id=ids)] if len(ids) else []),
     )
+    if style.legend is not None:
+        low, high = colors.color_range(frame, style.color_by, style.speed_scale)
+        labels = colors.legend_labels(
+            low, high, style.color_by, style.units, fixed=style.speed_scale is not None
+        )
+        bottom, top = style.legend
+        offset = layout.LABEL_OFFSET * (top - bottom)
+        at = np.array([top + offset, bottom - offset])
+        rec.log(LEGEND_LABELS, rr.Points2D(_xy(at), radii=0.0, labels=labels, show_labels=True))
 
 
 def log_series_names(rec: rr.RecordingStream, names: Iterable[str], root: str = STATS) -> None:
-    """Name the plot lines (static ``SeriesLines``) of the statistics ``names``."""
-    for name in names:
-        style = _series_style(name)
-        if style is not None:
-            rec.log(f"{root}/{_path_part(name)}", style, static=True)
+    """Name and colour the plot lines (static ``SeriesLines``) of the statistics ``names``."""
+    for k, name in enumerate(names):
+        color = SERIES_RGB[k % len(SERIES_RGB)]
+        rec.log(
+            f"{root}/{_path_part(name)}",
+            rr.SeriesLines(names=name, colors=color),
+            static=True,
+        )
 
 
 def log_statistics(rec: rr.RecordingStream, stats: Statistics) -> None:
     """Each statistic as a ``Scalars`` at ``stats/NAME``, at its step and time."""
     set_time(rec, stats.step, stats.t)
     for name, value in stats.values.items():
-        rec.log(f"{STATS}/{_path_part(name)}", _scalars(float(value)))
+        rec.log(f"{STATS}/{_path_part(name)}", rr.Scalars(float(value)))
 
 
 def log_measurement(
@@ -280,7 +279,7 @@ def log_measurement(
             isinstance(value, np.ndarray) and value.ndim == 0
         ):
             path = f"{MEASUREMENTS}/{_path_part(topic)}/{_path_part(name)}"
-            rec.log(path, _scalars(float(value)))
+            rec.log(path, rr.Scalars(float(value)))
 
 
 def event_text(event: Mapping[str, Any]) -> str:
