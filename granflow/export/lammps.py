@@ -17,7 +17,7 @@ diameters, masses and velocities) and translates the paper's force model into
   ``limit_damping``.
 - Viscous shear and the Cundall spring with the Coulomb cap: ``tangential linear_history``
   with k_t = k_s, x_gamma_t = gamma_s / gamma (LAMMPS scales tangential damping from the
-  normal one) and mu_s = mu; both codes cap at mu |F_n| with F_n including the dashpot.
+  normal one) and mu_s = mu; both codes cap at mu ``|F_n|`` with F_n including the dashpot.
 - Walls: ``fix freeze`` on the wall discs, so that LAMMPS takes m_eff as the free particle's
   mass (infinite wall mass), and no wall-wall neighbour pairs.
 - No rotation: ``fix nve`` (velocity Verlet, positions and velocities only); angular
@@ -77,7 +77,7 @@ class AtomType:
 class LammpsTypes:
     """The atom types of an export and every atom's type.
 
-    ``hertz_error`` bounds |F_lammps / F_granflow - 1| of the Hertz force over every pair
+    ``hertz_error`` bounds ``|F_lammps / F_granflow - 1|`` of the Hertz force over every pair
     of atoms (0 when all types are exact).
     """
 

@@ -79,7 +79,7 @@ class NormalModel:
 
 @dataclass(frozen=True)
 class TangentialSpring:
-    """A Cundall-Strack spring ``k_s`` capped at ``mu`` |F_n| (LAMMPS's linear_history)."""
+    """A Cundall-Strack spring ``k_s`` capped at ``mu`` ``|F_n|`` (LAMMPS's linear_history)."""
 
     k_s: float
     mu: float
