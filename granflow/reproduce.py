@@ -20,11 +20,12 @@ from typing import Any
 
 import numpy as np
 
-from .analysis.report import Analysis, _jsonable, analyze
+from .analysis.report import Analysis, analyze
 from .analysis.report import write as write_analysis
 from .io import write_json
 from .plugins import default_manager
-from .record.mcap_io import read_record
+from .record.jsonable import jsonable
+from .record.reader import read_record
 from .scene import Scene
 from .simulation import Simulation
 
@@ -295,7 +296,7 @@ def write_report(runs: dict[str, RunResult], out_dir: Path, quick: bool = False)
     numbers = {"mode": mode} | {
         label: {"summary": run.summary, "analysis": run.results} for label, run in runs.items()
     }
-    write_json(out_dir / "results.json", _jsonable(numbers))
+    write_json(out_dir / "results.json", jsonable(numbers))
     written = [table, out_dir / "results.json"]
     try:
         from .reproduce_figures import comparison_figures

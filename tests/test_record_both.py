@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 import granflow
-from granflow.record.mcap_io import read_record
+from granflow.record.reader import read_record
 from granflow.record.rerun_convert import read_rrd_points
 
 

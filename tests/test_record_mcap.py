@@ -18,7 +18,8 @@ from granflow_builtins.record_mcap import McapRecorder
 from mcap.reader import make_reader
 
 import granflow
-from granflow.record.mcap_io import (
+from granflow.record.reader import read_record, resume_from_record
+from granflow.record.schema import (
     CHECKPOINT_MEDIA_TYPE,
     METADATA_END,
     METADATA_RUN,
@@ -27,8 +28,6 @@ from granflow.record.mcap_io import (
     TOPIC_STATS,
     TOPIC_WALL_SEGMENTS,
     TOPIC_WALLS,
-    read_record,
-    resume_from_record,
 )
 
 REFILL = ["sources.refill.every=50"]

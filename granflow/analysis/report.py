@@ -16,6 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..record.jsonable import jsonable
 from ..record.model import Frame, RunInfo, Statistics
 from .density import BOX, BoxGrid, WindowMean
 from .discharge import discharge_rate
@@ -253,22 +254,9 @@ def write(analysis: Analysis, out_dir: Path) -> list[Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = [out_dir / "analysis.json"]
-    write_json(written[0], _jsonable(analysis.results))
+    write_json(written[0], jsonable(analysis.results))
     try:
         from .figures import analysis_figures
     except ImportError:
         return written
     return written + analysis_figures(analysis, out_dir)
-
-
-def _jsonable(value: Any) -> Any:
-    """``value`` with numpy scalars as Python numbers and non-finite floats as None."""
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

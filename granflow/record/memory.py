@@ -1,5 +1,5 @@
 """An in-memory record: an observer that keeps frames, events, statistics and published
-measurements, readable through the same interface as a recorded MCAP file."""
+measurements, readable through the same interface as a recorded MCAP file (``reader``)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from typing import Any
 from ..events import Event
 from ..interfaces import Observer
 from ..triggers import Periodic
+from .capture import frame_of, run_info_of, statistics_of
 from .model import Frame, RunInfo, Statistics
 
 
@@ -25,11 +26,11 @@ class MemoryRecord(Observer):
         self.info: RunInfo | None = None
 
     def start(self, simulation: Any) -> None:
-        self.info = RunInfo.of(simulation, self.run_id)
+        self.info = run_info_of(simulation, self.run_id)
 
     def observe(self, simulation: Any) -> None:
-        self._frames.append(Frame.of(simulation))
-        self._stats.append(Statistics.of(simulation))
+        self._frames.append(frame_of(simulation))
+        self._stats.append(statistics_of(simulation))
 
     def on_event(self, simulation: Any, event: Event) -> None:
         self._events.append(event.to_dict())

@@ -1,8 +1,9 @@
-"""Plain records shared by the writers, the readers and the analysis: no format in here."""
+"""Plain records shared by the writers, the readers and the analysis: no format in here,
+and nothing that reads a running simulation. The ``of`` constructors and ``line_walls_of``
+hand over to ``capture``, which does; the Rerun recorder calls them by these names."""
 
 from __future__ import annotations
 
-import uuid
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,9 +23,10 @@ class Frame:
 
     @classmethod
     def of(cls, simulation: Any) -> Frame:
-        """The current frame of a running simulation."""
-        ids, pos, vel, diam = simulation.state.live()
-        return cls(simulation.step, simulation.time, ids, pos, vel, diam)
+        """The current frame of a running simulation: ``capture.frame_of``."""
+        from .capture import frame_of
+
+        return frame_of(simulation)
 
 
 @dataclass(frozen=True)
@@ -37,26 +39,10 @@ class Statistics:
 
     @classmethod
     def of(cls, simulation: Any) -> Statistics:
-        """Particles in the hopper, kinetic energy, largest overlap and contacts, now."""
-        s = simulation.state
-        alive = s.alive
-        speed2 = np.abs(s.vel[alive]) ** 2
-        contacts = sum(
-            int(np.count_nonzero(g.touch))
-            for g in simulation.contact_groups
-            if g.size and hasattr(g, "touch")
-        )
-        return cls(
-            simulation.step,
-            simulation.time,
-            {
-                "particles": float(np.count_nonzero(alive)),
-                "discharged": float(simulation.event_counts["discharged"]),
-                "kinetic_energy": float(0.5 * np.sum(s.mass[alive] * speed2)),
-                "max_overlap_ratio": simulation.current_overlap() / simulation.mean_diameter,
-                "contacts": float(contacts),
-            },
-        )
+        """The statistics of a running simulation now: ``capture.statistics_of``."""
+        from .capture import statistics_of
+
+        return statistics_of(simulation)
 
 
 @dataclass(frozen=True)
@@ -73,23 +59,14 @@ class RunInfo:
 
     @classmethod
     def of(cls, simulation: Any, run_id: str | None = None) -> RunInfo:
-        """The run info of a running simulation (walls and line walls as they are now);
-        ``run_id`` defaults to the scene's name and a fresh random suffix."""
-        from .. import __version__
+        """The run info of a running simulation: ``capture.run_info_of``."""
+        from .capture import run_info_of
 
-        s = simulation.state
-        return cls(
-            run_id=run_id or f"{simulation.scene.name}-{uuid.uuid4().hex[:12]}",
-            version=__version__,
-            units=simulation.scene.units,
-            scene=simulation.scene.data,
-            walls_pos=s.pos_all[: s.n_walls].copy(),
-            walls_diam=s.diam_all[: s.n_walls].copy(),
-            segments=line_walls_of(simulation),
-        )
+        return run_info_of(simulation, run_id)
 
 
 def line_walls_of(simulation: Any) -> np.ndarray:
-    """(S, 2) complex: the line walls a simulation has now, all tags together."""
-    parts = [np.column_stack((a, b)) for a, b, _ in simulation.line_walls.values()]
-    return np.concatenate(parts) if parts else np.empty((0, 2), np.complex128)
+    """(S, 2) complex: the line walls a simulation has now: ``capture.line_walls_of``."""
+    from .capture import line_walls_of as of
+
+    return of(simulation)

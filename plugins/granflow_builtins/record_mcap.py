@@ -1,5 +1,5 @@
 """The MCAP recorder: the run's durable record (frames, events, statistics, walls, the scene
-and checkpoints) in one MCAP file; see ``granflow.record.mcap_io`` for the layout."""
+and checkpoints) in one MCAP file; see ``granflow.record.schema`` for the layout."""
 
 from __future__ import annotations
 
@@ -14,18 +14,17 @@ import numpy as np
 from granflow import Event, Observer, Simulation
 from granflow.errors import SceneError
 from granflow.params import Param, declare, file_path, integer, one_of, optional, text
-from granflow.record.mcap_io import (
+from granflow.record.capture import frame_of, run_metadata, statistics_of
+from granflow.record.jsonable import flat_metadata, to_json
+from granflow.record.model import Statistics
+from granflow.record.schema import (
     ENCODINGS,
     METADATA_RUN,
     METADATA_SCENE,
     METADATA_SUMMARY,
     SCENE_ATTACHMENT,
-    RecordWriter,
-    flat_metadata,
-    run_metadata,
-    to_json,
 )
-from granflow.record.model import Frame, Statistics
+from granflow.record.writer import RecordWriter
 from granflow.triggers import Or, Periodic, Trigger
 
 CHECKPOINT = "checkpoint"
@@ -196,12 +195,12 @@ class McapRecorder(Observer):
     # -- the parts ------------------------------------------------------------------------------
     def _write_frame(self, sim: Simulation) -> None:
         assert self.writer is not None
-        self.writer.write_frame(Frame.of(sim))
+        self.writer.write_frame(frame_of(sim))
         self._last["frame"] = sim.step
 
     def _write_stats(self, sim: Simulation) -> None:
         assert self.writer is not None
-        stats = Statistics.of(sim)
+        stats = statistics_of(sim)
         t, discharged = stats.t, stats.values["discharged"]
         rate = float("nan")
         if self._previous is not None and t > self._previous[0]:
