@@ -81,10 +81,15 @@ def _imports(module: str) -> list[tuple[int, str, list[str]]]:
 
 
 def test_the_record_format_reads_nothing_of_the_engine() -> None:
+    """The format modules import each other, granflow's version and outside packages only;
+    model's ``of`` constructors (which the Rerun recorder calls) hand over to capture."""
+    handed_over = {("model", "capture")}
     for module in FORMAT:
         for level, name, names in _imports(module):
-            outside = level > 1 or (level == 0 and name.split(".")[0] == "granflow")
-            assert not outside or (level, name, names) == (2, "", ["__version__"]), (
+            inside = level == 1 and (name in FORMAT or (module, name) in handed_over)
+            version = (level, name, names) == (2, "", ["__version__"])
+            outside = level == 0 and name.split(".")[0] != "granflow"
+            assert inside or version or outside, (
                 f"granflow.record.{module} imports {'.' * level}{name} {names}"
             )
 
