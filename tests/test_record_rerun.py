@@ -16,6 +16,7 @@ import granflow
 from granflow.errors import SceneError
 from granflow.record import colors, layout
 from granflow.record import rerun_log as rl
+from granflow.record.capture import frame_of
 from granflow.record.memory import MemoryRecord
 from granflow.record.model import Frame, RunInfo, Statistics
 from granflow.record.rerun_convert import convert_record, read_rrd_points
@@ -283,7 +284,7 @@ def test_final_frame_off_the_grid(tmp_path: Path) -> None:
     )
     sim.run(130)
     sim.finish()
-    final = Frame.of(sim)
+    final = frame_of(sim)
     points = read_rrd_points(tmp_path / "run.rrd")
     assert sorted(points) == [0, 100, 130]
     np.testing.assert_array_equal(points[130].imag, final.pos.imag.astype(np.float32))

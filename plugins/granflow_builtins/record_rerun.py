@@ -11,8 +11,8 @@ from granflow import Observer, Simulation
 from granflow.events import Event
 from granflow.params import Param, declare, integer, one_of, optional, positive_real, text
 from granflow.record import rerun_log as rl
+from granflow.record.capture import frame_of, line_walls_of, run_info_of, statistics_of
 from granflow.record.colors import COLOR_MODES
-from granflow.record.model import Frame, RunInfo, Statistics, line_walls_of
 from granflow.record.rates import OUTFLOW_RATE, OutflowRate
 from granflow.triggers import Periodic
 
@@ -65,9 +65,9 @@ class RerunRecorder(Observer):
         if simulation.output_dir is None:
             return
         simulation.output_dir.mkdir(parents=True, exist_ok=True)
-        info = RunInfo.of(simulation)
+        info = run_info_of(simulation)
         self._style = rl.FrameStyle.of(info, self.color_by, self.speed_scale)
-        names = [*Statistics.of(simulation).values, OUTFLOW_RATE]
+        names = [*statistics_of(simulation).values, OUTFLOW_RATE]
         self.rec = rl.open_rrd(
             simulation.output_dir / self.file,
             info.run_id,
@@ -84,8 +84,8 @@ class RerunRecorder(Observer):
             return
         self._sync_walls(simulation)
         self._last_step = simulation.step
-        rl.log_frame(self.rec, Frame.of(simulation), self._style)
-        rl.log_statistics(self.rec, self._outflow(Statistics.of(simulation)))
+        rl.log_frame(self.rec, frame_of(simulation), self._style)
+        rl.log_statistics(self.rec, self._outflow(statistics_of(simulation)))
 
     def _sync_walls(self, simulation: Simulation) -> None:
         """Log the line walls again if they changed (a gate opened or closed)."""
