@@ -211,7 +211,7 @@ def _with_recorders(scene: Scene) -> Scene:
 def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
     """A simulation continuing the record ``args.resume``, its output folder and steps.
     What the command line gives besides may change the observers and the steps only."""
-    from .record.mcap_io import read_record, resume_from_record
+    from .record.reader import read_record, resume_from_record
 
     record_path = Path(args.resume)
     if not record_path.is_file():
@@ -359,7 +359,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _read(path: Path):  # noqa: ANN202 - a RunRecord
-    from .record.mcap_io import read_record
+    from .record.reader import read_record
 
     if not Path(path).is_file():
         raise SceneError("record", str(path), "no such file")

@@ -67,7 +67,7 @@ def _run(out: Path | None, **rerun: Any) -> granflow.Simulation:
 
 def test_live_and_converted_recordings_hold_the_same(tmp_path: Path) -> None:
     _run(tmp_path)
-    from granflow.record.mcap_io import read_record
+    from granflow.record.reader import read_record
 
     converted = convert_record(read_record(tmp_path / "run.mcap"), tmp_path / "converted.rrd")
     live, conv = _contents(tmp_path / "run.rrd"), _contents(converted)

@@ -20,7 +20,7 @@ from scipy import ndimage
 import granflow
 from granflow.record import colors, layout, viewer
 from granflow.record import rerun_log as rl
-from granflow.record.mcap_io import read_record
+from granflow.record.reader import read_record
 from granflow.record.model import Frame, RunInfo
 
 pytest.importorskip("websocket", reason="the browser test needs websocket-client")
