@@ -270,11 +270,11 @@ def _run(args: argparse.Namespace) -> int:
         sim.check_preflight()
     for warning in caught:
         print(f"granflow: warning: {warning.message}", file=sys.stderr)
+    live = _live_viewer(sim, args.view) if args.view else None
     remove(stale)  # the new run is about to start: nothing of the old one stays beside it
     out.mkdir(parents=True, exist_ok=True)
     if not args.quiet and sys.stderr.isatty():
         sim.observers.append(Progress(steps))
-    live = _live_viewer(sim, args.view) if args.view else None
     sim.start()
     sim.run(steps)
     summary = sim.finish()
