@@ -20,8 +20,8 @@ from scipy import ndimage
 import granflow
 from granflow.record import colors, layout, viewer
 from granflow.record import rerun_log as rl
-from granflow.record.reader import read_record
 from granflow.record.model import Frame, RunInfo
+from granflow.record.reader import read_record
 
 pytest.importorskip("websocket", reason="the browser test needs websocket-client")
 Image = pytest.importorskip("PIL.Image", reason="the browser test needs Pillow")
