@@ -10,7 +10,7 @@ import inspect
 import sys
 import warnings
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 from . import __version__
 from .errors import GranflowError, SceneError
@@ -21,6 +21,9 @@ from .plugins import KINDS, PluginManager, default_manager
 from .progress import PlacementProgress, Progress
 from .scene import Scene, apply_override, builtin_scene_names, parse_override, remove_key
 from .simulation import Simulation
+
+if TYPE_CHECKING:
+    from .record.viewer import Viewer
 
 
 class _UsageError(GranflowError):
@@ -103,6 +106,15 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="write no run.mcap / run.rrd (unless the scene asks for them)",
     )
+    run.add_argument(
+        "--view",
+        nargs="?",
+        const="auto",
+        choices=["auto", "desktop", "web"],
+        metavar="desktop|web",
+        help="watch the run live in a Rerun viewer: the desktop one where there is a display, "
+        "else the web viewer on 127.0.0.1 (its URL is printed)",
+    )
 
     sub.add_parser("scenes", help="list the built-in scenes")
     plugins = sub.add_parser(
@@ -127,6 +139,9 @@ def _parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="open a run (folder, .rrd or .mcap) in the Rerun viewer")
     view.add_argument("run", type=Path, metavar="RUN")
+    view.add_argument(
+        "--web", action="store_true", help="serve the web viewer on 127.0.0.1 and print its URL"
+    )
 
     reproduce = sub.add_parser("reproduce", help="run the paper's scenes, check its claims")
     reproduce.add_argument(
@@ -197,7 +212,7 @@ def _with_recorders(scene: Scene) -> Scene:
 def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
     """A simulation continuing the record ``args.resume``, its output folder and steps.
     What the command line gives besides may change the observers and the steps only."""
-    from .record.mcap_io import read_record, resume_from_record
+    from .record.reader import read_record, resume_from_record
 
     record_path = Path(args.resume)
     if not record_path.is_file():
@@ -256,6 +271,7 @@ def _run(args: argparse.Namespace) -> int:
         sim.check_preflight()
     for warning in caught:
         print(f"granflow: warning: {warning.message}", file=sys.stderr)
+    live = _live_viewer(sim, args.view) if args.view else None
     remove(stale)  # the new run is about to start: nothing of the old one stays beside it
     out.mkdir(parents=True, exist_ok=True)
     if not args.quiet and sys.stderr.isatty():
@@ -270,7 +286,24 @@ def _run(args: argparse.Namespace) -> int:
         f"{summary['wall_time_s']:.1f} s ({summary['particle_steps_per_s']:.3g} "
         f"particle-steps/s) -> {out / 'summary.json'}"
     )
+    if live is not None and live.web_url:
+        print(f"the viewer stays at {live.web_url} (stop it with: kill {live.process.pid})")
     return 0
+
+
+def _live_viewer(sim: Simulation, mode: str) -> Viewer:
+    """Start a viewer and point the run's Rerun recorder at it."""
+    from .record import viewer
+
+    recorders = [o for o in sim.observers if hasattr(o, "stream_to")]
+    if not recorders:
+        raise SceneError("--view", mode, "needs the Rerun recording (leave out --no-record)")
+    live = viewer.start(viewer.default_mode() if mode == "auto" else mode)
+    for recorder in recorders:
+        recorder.stream_to = live.grpc_url
+    if live.web_url:
+        print(f"watch the run at {live.web_url}", flush=True)
+    return live
 
 
 def _scenes() -> int:
@@ -327,7 +360,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _read(path: Path):  # noqa: ANN202 - a RunRecord
-    from .record.mcap_io import read_record
+    from .record.reader import read_record
 
     if not Path(path).is_file():
         raise SceneError("record", str(path), "no such file")
@@ -349,7 +382,11 @@ def _analyze(args: argparse.Namespace) -> int:
             "analysing what was recovered",
             file=sys.stderr,
         )
-    for path in write(analyze(record), out):
+    analysis = analyze(record)
+    warning = analysis.results.get("measurement_warning")
+    if warning:
+        print(f"granflow: warning: {warning}", file=sys.stderr)
+    for path in write(analysis, out):
         print(f"wrote {path}")
     return 0
 
@@ -366,19 +403,29 @@ def _rerun(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from .record.rerun_convert import open_viewer
+    from .record import viewer
 
     target = Path(args.run)
+    if target.is_dir():
+        names = ("run.rrd", "run-converted.rrd", "run.mcap")
+        found = [target / name for name in names if (target / name).is_file()]
+        if not found:
+            raise SceneError("run", str(target), "holds no run.rrd or run.mcap (--no-record?)")
+        target = found[0]
+    if not target.exists():
+        raise SceneError("run", str(target), "no such file or folder")
     if target.suffix == ".mcap":
-        converted = target.with_suffix(".rrd")
+        converted = target.with_name(f"{target.stem}-converted.rrd")  # as `rerun` writes it
         if not converted.exists():
             from .record.rerun_convert import convert_record
 
             convert_record(_read(target), converted)
         target = converted
-    if not target.exists():
-        raise SceneError("run", str(target), "no such file or folder")
-    open_viewer(target)
+    shown = viewer.start("web" if args.web else "desktop", target)
+    if shown.web_url:
+        print(f"serving {target} at {shown.web_url} (stop it with: kill {shown.process.pid})")
+    else:
+        print(f"opened {target} in the Rerun viewer")
     return 0
 
 

@@ -16,18 +16,23 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..record.jsonable import jsonable
 from ..record.model import Frame, RunInfo, Statistics
-from .density import BOX, BoxGrid, WindowMean
+from .density import BOX, AxisColumn, WindowMean
 from .discharge import discharge_rate
 from .spectrum import (
+    band_bins,
+    band_edge_error,
     crossing_rate,
     fit_slope,
+    high_band,
+    measurable,
     power_spectrum,
     propose_band,
     shot_noise_spectrum,
 )
 from .stagnant import stagnant_ids
-from .waves import wave_speed
+from .waves import wave_speed, wave_split
 
 BEVERLOO_K = 1.5  # the usual k of (D - k d) in the 2D Beverloo law
 
@@ -49,7 +54,9 @@ class Analysis:
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def _density(record: Record, frames: list[Frame], dt: float) -> tuple[dict, dict]:
+def _density(
+    record: Record, frames: list[Frame], dt: float, column: AxisColumn
+) -> tuple[dict, dict]:
     """Probe series and space-time column: published windows if any, else from frames."""
     published = record.measurements("density")
     if published:
@@ -65,7 +72,7 @@ def _density(record: Record, frames: list[Frame], dt: float) -> tuple[dict, dict
         return {"density_source": "none"}, {}
     frame_dt = frames[1].t - frames[0].t
     per_window = max(1, round(100 * dt / frame_dt))
-    grid = BoxGrid.axis(6.0 - BOX / 2 - 3 * BOX, 60.0, BOX)
+    grid = column.grid()
     window = WindowMean(per_window)
     for frame in frames:
         window.add(grid.counts(frame.pos))
@@ -75,15 +82,15 @@ def _density(record: Record, frames: list[Frame], dt: float) -> tuple[dict, dict
     return {"density_source": source}, {
         "density_t": t,
         "density_axis": axis,
-        "density_probe": axis[:, 3] if len(axis) else axis,
+        "density_probe": axis[:, column.probe_row] if len(axis) else axis,
     }
 
 
-def _probe_speed(frames: list[Frame]) -> float:
-    """Mean speed of the particles in the probe region (6 d0 above the outlet)."""
-    speeds = [np.abs(f.vel[np.abs(f.pos - 6j) < 2 * BOX]) for f in frames]
-    joined = np.concatenate(speeds) if speeds else np.empty(0)
-    return float(joined.mean()) if joined.size else float("nan")
+def _probe_speeds(frames: list[Frame], column: AxisColumn) -> np.ndarray:
+    """Speeds of the particles around the probe box (6 d0 above the outlet), every frame."""
+    centre = 1j * column.probe_height
+    speeds = [np.abs(f.vel[np.abs(f.pos - centre) < 2 * column.box]) for f in frames]
+    return np.concatenate(speeds) if speeds else np.empty(0)
 
 
 def _axis_flow(frames: list[Frame], window: list[float]) -> float:
@@ -98,8 +105,11 @@ def _axis_flow(frames: list[Frame], window: list[float]) -> float:
 
 
 def _spectrum(
-    t: np.ndarray, probe: np.ndarray, speed: float, n_avg_steps: int, dt: float, seed: int
+    t: np.ndarray, probe: np.ndarray, speeds: np.ndarray, n_avg_steps: int, dt: float, seed: int
 ) -> tuple[dict, dict]:
+    """The probe's spectrum: a slope only on a band below the cut-offs at least a decade and
+    20 bins wide (else why not), its error from the bins and from moving the band's edges;
+    above the transit frequency the data's slope beside the null model's."""
     out: dict[str, Any] = {"spectrum_slope": None, "spectrum_slope_err": None}
     if len(probe) < 64:
         out["spectrum_note"] = f"{len(probe)} density windows: too short for a spectrum"
@@ -108,11 +118,15 @@ def _spectrum(
     spec = power_spectrum(probe, step, n_segments=4)
     arrays = {"spectrum_f": spec.freq, "spectrum_p": spec.power}
     out["spectrum_segments"] = 4
+    out["spectrum_duration_s"] = float(len(probe) * step)
     mean = float(np.mean(probe))
-    if math.isfinite(speed) and speed > 0 and mean > 0:
+    speed = float(speeds.mean()) if speeds.size else float("nan")
+    null = None
+    moving = speeds[speeds > 0.1 * np.median(speeds)] if speeds.size else speeds
+    if moving.size and mean > 0:  # a particle at rest in the box is no crossing
         null = shot_noise_spectrum(
-            crossing_rate(mean, speed),
-            speed,
+            crossing_rate(mean, moving),
+            moving,
             int(len(probe) * step / dt),
             dt,
             n_avg=n_avg_steps,
@@ -120,25 +134,46 @@ def _spectrum(
             seed=seed,
         )
         arrays["null_f"], arrays["null_p"] = null.freq, null.power
+        null_var = float(np.sum(null.power) * null.df)
+        data_var = float(np.sum(spec.power) * spec.df)
+        out["null_variance_ratio"] = null_var / data_var if data_var > 0 else None
     try:
         band = propose_band(spec, n_avg_steps, dt, speed if speed > 0 else 1.0)
     except ValueError as exc:
         out["spectrum_note"] = str(exc)
         band = None
     if band is not None:
-        try:
-            fit = fit_slope(spec, band.f_lo, band.f_hi)
-        except ValueError as exc:  # a band narrower than three frequency bins
-            out["spectrum_note"] = f"band [{band.f_lo:.3g}, {band.f_hi:.3g}] Hz: {exc}"
-            band = None
-    if band is not None:
         out.update(
-            spectrum_slope=fit.slope,
-            spectrum_slope_err=fit.stderr,
             spectrum_band_hz=[band.f_lo, band.f_hi],
+            spectrum_band_bins=band_bins(spec, band.f_lo, band.f_hi),
+            spectrum_band_decades=band.decades,
             spectrum_cutoffs_hz={"averaging": band.f_avg, "box_crossing": band.f_cross},
         )
-        arrays["fit"] = np.array([fit.slope, fit.intercept, band.f_lo, band.f_hi])
+        why_not = measurable(spec, band)
+        if why_not is not None:
+            out["spectrum_note"] = why_not
+        else:
+            fit = fit_slope(spec, band.f_lo, band.f_hi)
+            out.update(
+                spectrum_slope=fit.slope,
+                spectrum_slope_err=fit.stderr,
+                spectrum_slope_band_err=band_edge_error(spec, band),
+            )
+            arrays["fit"] = np.array([fit.slope, fit.intercept, band.f_lo, band.f_hi])
+        high = high_band(spec, band)
+        if high is not None:
+            data_high = fit_slope(spec, *high)
+            out.update(
+                high_band_hz=list(high),
+                high_band_slope=data_high.slope,
+                high_band_slope_err=data_high.stderr,
+            )
+            if null is not None:
+                null_high = fit_slope(null, *high)
+                out.update(
+                    null_high_band_slope=null_high.slope,
+                    null_high_band_slope_err=null_high.stderr,
+                )
     # the paper's way, for comparison: one line over the whole spectrum
     whole = fit_slope(spec, spec.freq[0], spec.freq[-1])
     out["spectrum_slope_all_bins"] = whole.slope
@@ -199,7 +234,17 @@ def analyze(record: Record) -> Analysis:
     result.arrays["stagnant_ids"] = np.asarray(stagnant, np.int64)
     r["stagnant_window_s"] = window
 
-    density_info, density_arrays = _density(record, frames, dt)
+    column = AxisColumn.of_scene(scene)
+    density_info, density_arrays = _density(record, frames, dt, column)
+    observed = density_info["density_source"].startswith("density observer")
+    if not observed:
+        r["measurement_warning"] = (
+            "the record has no density observer: densities come from "
+            f"{density_info['density_source']}, not the paper's 100-step means, and no "
+            "spectrum slope is reported from them"
+        )
+    if "density_axis" in density_arrays:
+        density_arrays["density_heights"] = column.heights(density_arrays["density_axis"].shape[1])
     r.update(density_info)
     result.arrays.update(density_arrays)
     # the steady flow: after the initial fall and fill (10 % discharged) and, in a hopper that
@@ -216,21 +261,41 @@ def analyze(record: Record) -> Analysis:
         r["density_probe_var"] = float(np.var(probe[steady]))
     axis = density_arrays.get("density_axis", np.empty((0, 0)))
     if steady.sum() > 64 and axis.shape[1] >= 9:
-        heights = 6.0 + BOX * (np.arange(9) - 3)
+        heights = column.heights(9)
         v, lag = wave_speed(t_density[steady], heights, axis[steady][:, :9])
         r["wave_speed"] = v  # d0/s, > 0: density fluctuations travel upwards
         r["wave_lag_per_box_s"] = lag
-        r["axis_flow_speed"] = _axis_flow(frames, steady_window)  # < 0: material moves down
-    speed = _probe_speed([f for f in frames if steady_window[0] <= f.t <= steady_window[1]])
+        r["axis_flow_speed"] = flow = _axis_flow(frames, steady_window)  # < 0: moving down
+        if math.isfinite(flow) and flow != 0:
+            # waves at the material's speed alias in k above |v| / (2 box): fit below that
+            f_max = abs(flow) / (2 * column.box)
+            split = wave_split(
+                t_density[steady], density_arrays["density_heights"], axis[steady], f_max=f_max
+            )
+            r.update(
+                wave_up_fraction=split.up_fraction,  # share of k-omega power moving up
+                wave_up_speed=split.up_speed,
+                wave_down_speed=split.down_speed,
+                wave_split_f_max_hz=f_max,
+            )
+    steady_frames = [f for f in frames if steady_window[0] <= f.t <= steady_window[1]]
+    speeds = _probe_speeds(steady_frames, column)
+    speed = float(speeds.mean()) if speeds.size else float("nan")
     r["probe_speed"] = speed
     spec_info, spec_arrays = _spectrum(
         t_density[steady],
         probe[steady] if len(probe) else probe,
-        speed,
+        speeds,
         100,
         dt,
         int(scene["scene"].get("seed", 0)),
     )
+    if not observed and spec_info.get("spectrum_slope") is not None:
+        spec_info.update(
+            spectrum_slope=None,
+            spectrum_slope_err=None,
+            spectrum_note="no slope from recorded frames: run with the density observer",
+        )
     r.update(spec_info)
     result.arrays.update(spec_arrays)
     if frames:
@@ -253,22 +318,9 @@ def write(analysis: Analysis, out_dir: Path) -> list[Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = [out_dir / "analysis.json"]
-    write_json(written[0], _jsonable(analysis.results))
+    write_json(written[0], jsonable(analysis.results))
     try:
         from .figures import analysis_figures
     except ImportError:
         return written
     return written + analysis_figures(analysis, out_dir)
-
-
-def _jsonable(value: Any) -> Any:
-    """``value`` with numpy scalars as Python numbers and non-finite floats as None."""
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

@@ -1,12 +1,10 @@
 """Turn a run record (an MCAP file's reader, or any object with the same interface) into a
-Rerun ``.rrd``; read positions back out of one; open one in the Rerun viewer."""
+Rerun ``.rrd``; read positions back out of one."""
 
 from __future__ import annotations
 
 import itertools
 import os
-import subprocess
-import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -26,8 +24,9 @@ _POSITIONS = "Points2D:positions"
 
 class Record(Protocol):
     """What ``convert_record`` reads: the run's info, frames, events and statistics (and,
-    where the record has it, ``wall_segments()``: (step, (S, 2) complex) at each change of
-    the line walls; without it the line walls of ``info`` stand for the whole run)."""
+    where the record has them, ``wall_segments()``: (step, (S, 2) complex) at each change of
+    the line walls, without which the line walls of ``info`` stand for the whole run; and
+    ``measurement_topics()`` with ``measurements(topic)``, what observers published)."""
 
     info: RunInfo
 
@@ -46,11 +45,9 @@ def convert_record(
 ) -> Path:
     """Write ``record`` as an .rrd at ``out_path`` (complete or absent, never half-written)
     with the same entities, timelines and blueprint as the live recorder; returns the path."""
-    if color_by not in rl.COLOR_MODES:
-        raise ValueError(f"color_by must be one of {rl.COLOR_MODES}, got {color_by!r}")
     out = Path(out_path)
     info = record.info
-    scale = rl.default_speed_scale(info) if speed_scale is None else float(speed_scale)
+    style = rl.FrameStyle.of(info, color_by, speed_scale)
     stats = iter(record.statistics())
     first = next(stats, None)
     names = list(first.values) if first is not None else []
@@ -73,17 +70,24 @@ def convert_record(
         rl.log_run_info(rec, info, step, t, lines=not callable(history))
         if callable(history):
             dt = float(info.scene.get("scene", {}).get("dt", 0.0))
+            logged = False
             for wall_step, segments in history():
-                rl.set_time(rec, wall_step, wall_step * dt)
-                rl.log_line_walls(rec, segments)
+                if logged or len(segments):  # as live: no line walls, nothing logged
+                    rl.set_time(rec, wall_step, wall_step * dt)
+                    rl.log_line_walls(rec, segments)
+                    logged = True
         if first_frame is not None:
             for frame in itertools.chain([first_frame], frames):
-                rl.log_frame(rec, frame, color_by, scale)
+                rl.log_frame(rec, frame, style)
         if first is not None:
             for row in itertools.chain([first], stats):
                 rl.log_statistics(rec, row)
         for event in record.events():
             rl.log_event(rec, event)
+        for topic in getattr(record, "measurement_topics", list)():
+            for doc in record.measurements(topic):
+                values = {k: v for k, v in doc.items() if k not in ("step", "t")}
+                rl.log_measurement(rec, int(doc["step"]), float(doc["t"]), topic, values)
         rl.close_rrd(rec)
         rec = None
         move_into_place(tmp, out)
@@ -96,7 +100,7 @@ def convert_record(
 
 
 def _points_from_chunks(path: Path, entity: str) -> dict[int, np.ndarray]:
-    """Newer rerun-sdk (0.41 has it): the chunk API (``rerun.chunk.RrdReader``), as Arrow."""
+    """Step -> positions of ``entity``, through the chunk API (``rerun.chunk.RrdReader``)."""
     import rerun as rr
 
     target = "/" + entity.strip("/")
@@ -118,25 +122,6 @@ def _points_from_chunks(path: Path, entity: str) -> dict[int, np.ndarray]:
     return {step: part for _, step, part in rows}
 
 
-def _points_from_dataframe(path: Path, entity: str) -> dict[int, np.ndarray]:
-    """Older rerun-sdk (0.22 and 0.24 tried): ``rerun.dataframe``, gone by 0.41."""
-    import rerun as rr
-
-    target = "/" + entity.strip("/")
-    recording = rr.dataframe.load_recording(str(path))
-    table = recording.view(index=rl.STEP, contents=target).select().read_all()
-    names = [
-        n
-        for n in table.column_names
-        if n.startswith(target + ":") and n.endswith(("Position2D", "Points2D:positions"))
-    ]
-    if not names:
-        return {}
-    steps = table.column(rl.STEP).to_numpy()
-    parts = _split_rows(table.column(names[0]).combine_chunks())
-    return {int(s): p for s, p in zip(steps, parts, strict=True) if p is not None}
-
-
 def _split_rows(lists: pa.Array) -> list[np.ndarray | None]:
     """An Arrow list<fixed_size_list<float, 2>> column as one complex array per row (None
     where the row holds no positions)."""
@@ -153,21 +138,7 @@ def _split_rows(lists: pa.Array) -> list[np.ndarray | None]:
 def read_rrd_points(path: str | Path, entity: str = rl.PARTICLES) -> dict[int, np.ndarray]:
     """Step -> particle positions (complex x + iy, float32 precision) in an .rrd file, for
     each step at which ``entity`` holds points (the last logged, should a step repeat)."""
-    import rerun as rr
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(path)
-    if hasattr(rr, "chunk") and hasattr(rr.chunk, "RrdReader"):
-        return _points_from_chunks(path, entity)
-    return _points_from_dataframe(path, entity)
-
-
-def open_viewer(path: str | Path) -> None:
-    """Start the Rerun viewer on an .rrd (or on ``run.rrd`` in a run folder) and return."""
-    target = Path(path)
-    if target.is_dir():
-        target = target / "run.rrd"
-    if not target.is_file():
-        raise FileNotFoundError(target)
-    subprocess.Popen([sys.executable, "-m", "rerun_cli", str(target)], start_new_session=True)
+    return _points_from_chunks(path, entity)

@@ -87,7 +87,7 @@ def check_plugins(scene: Scene, plugins: PluginManager, seen: set[str]) -> None:
     tables: list[tuple[str, str, dict[str, Any], str]] = [
         (kind, name, dict(params), f"{section}.{name}")
         for section, kind in PLUGIN_SECTIONS.items()
-        for name, params in scene.plugin_tables(section).items()
+        for name, params in scene.table(section).items()
     ]
     integ = dict(scene.table("integrator"))
     tables.append(("integrator", integ.pop("name"), integ, "integrator"))

@@ -56,7 +56,7 @@ def _simulate(task: dict[str, Any], folder: Path) -> dict[str, Any]:
 
 def _analyze(folder: Path) -> None:
     from ..analysis.report import analyze, write
-    from ..record.mcap_io import read_record
+    from ..record.reader import read_record
 
     write(analyze(read_record(folder / "run.mcap")), folder)
 
