@@ -351,7 +351,7 @@ def _warn_broken(manager: PluginManager) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from .figures import snapshot_figure
+    from .plotting.snapshots import snapshot_figure
 
     path = snapshot_figure(args.run_dir)
     print(f"wrote {path}")
@@ -429,7 +429,7 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import RUNS, run_all, write_report
+    from .paper import RUNS, run_all, write_report
 
     known = {spec.label for spec in RUNS}
     for label in args.only or []:

@@ -320,7 +320,7 @@ def write(analysis: Analysis, out_dir: Path) -> list[Path]:
     written = [out_dir / "analysis.json"]
     write_json(written[0], jsonable(analysis.results))
     try:
-        from .figures import analysis_figures
+        from ..plotting.analysis import analysis_figures
     except ImportError:
         return written
     return written + analysis_figures(analysis, out_dir)

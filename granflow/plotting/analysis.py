@@ -4,18 +4,24 @@ spectrum with its fit and the shot-noise null model, outflow curve."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any, Protocol
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .base import draw_discs as _discs
+from .base import pyplot
 
-from ..figures import draw_discs as _discs  # noqa: E402
-from .report import Analysis  # noqa: E402
+plt = pyplot()
 
 
-def analysis_figures(analysis: Analysis, out_dir: Path) -> list[Path]:
+class AnalysisLike(Protocol):
+    """What the figures read of an analysis (``granflow.analysis.report.Analysis``)."""
+
+    results: dict[str, Any]
+    arrays: dict[str, np.ndarray]
+
+
+def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
     """Write the PNG figures of ``analysis`` into ``out_dir``; returns their paths."""
     a, r = analysis.arrays, analysis.results
     written: list[Path] = []

@@ -4,17 +4,23 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from .base import pyplot
+from .snapshots import snapshot_figure
 
-from .figures import snapshot_figure  # noqa: E402
+plt = pyplot()
 
-if TYPE_CHECKING:
-    from .reproduce import RunResult
+
+class RunResult(Protocol):
+    """What the figures read of a run of the paper (``granflow.paper.runs.RunResult``)."""
+
+    run_dir: Path
+    results: dict[str, Any]
+    arrays: dict[str, np.ndarray]
+
 
 COPIES = {  # run label, figure of its analysis -> name in the results folder
     ("fig1", "snapshots.png"): "fig1_snapshots.png",  # when the scene's own steps are missing

@@ -1,4 +1,4 @@
-"""Figures of a run (needs the ``plot`` extra: matplotlib)."""
+"""A run's snapshots side by side (``granflow plot``), from ``snapshots.npz``."""
 
 from __future__ import annotations
 
@@ -6,36 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GranflowError
-
-
-def _matplotlib():  # noqa: ANN202 - module object
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:
-        raise GranflowError("figures need matplotlib: pip install 'granflow[plot]'") from exc
-    return plt
-
-
-def draw_discs(ax, pos: np.ndarray, diam: np.ndarray, color: str) -> None:  # noqa: ANN001
-    """Discs of the given diameters at ``pos`` (complex), drawn to scale on ``ax``."""
-    from matplotlib.collections import EllipseCollection
-
-    ax.add_collection(
-        EllipseCollection(
-            diam,
-            diam,
-            np.zeros_like(diam),
-            units="xy",
-            offsets=np.column_stack((pos.real, pos.imag)),
-            offset_transform=ax.transData,
-            facecolors=color,
-            edgecolors="none",
-        )
-    )
+from ..errors import GranflowError
+from .base import draw_discs, pyplot
 
 
 def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
@@ -45,7 +17,7 @@ def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
         raise GranflowError(f"{source}: no such file (the scene needs [observers.snapshots])")
     data = np.load(source)
     steps = data["steps"]
-    plt = _matplotlib()
+    plt = pyplot()
     wall_pos, wall_diam = data["wall_pos"], data["wall_diam"]
     fig, axes = plt.subplots(1, len(steps), figsize=(2.6 * len(steps), 5.2), squeeze=False)
     x_extent = np.abs(wall_pos.real).max(initial=10.0) + 1
