@@ -24,6 +24,7 @@ from .spectrum import (
     band_bins,
     band_edge_error,
     crossing_rate,
+    cutoffs,
     fit_slope,
     high_band,
     measurable,
@@ -137,6 +138,8 @@ def _spectrum(
         null_var = float(np.sum(null.power) * null.df)
         data_var = float(np.sum(spec.power) * spec.df)
         out["null_variance_ratio"] = null_var / data_var if data_var > 0 else None
+    f_avg, f_cross = cutoffs(n_avg_steps, dt, speed if speed > 0 else 1.0)
+    out["spectrum_cutoffs_hz"] = {"averaging": f_avg, "box_crossing": f_cross}
     try:
         band = propose_band(spec, n_avg_steps, dt, speed if speed > 0 else 1.0)
     except ValueError as exc:
@@ -147,7 +150,6 @@ def _spectrum(
             spectrum_band_hz=[band.f_lo, band.f_hi],
             spectrum_band_bins=band_bins(spec, band.f_lo, band.f_hi),
             spectrum_band_decades=band.decades,
-            spectrum_cutoffs_hz={"averaging": band.f_avg, "box_crossing": band.f_cross},
         )
         why_not = measurable(spec, band)
         if why_not is not None:

@@ -3,6 +3,7 @@ spectrum with its fit and the shot-noise null model, outflow curve."""
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -89,16 +90,22 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
         save(fig, "space_time_density.png")
         fig, ax = plt.subplots(figsize=(9, 2.8))
         ax.plot(t, a["density_probe"], lw=0.6)
+        _mark_window(ax, r.get("steady_window_s"), "steady window")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("particles per box")
-        ax.set_title("density 6 d0 above the outlet")
+        ax.set_title("density 6 d0 above the outlet (100-step means)")
         save(fig, "probe_density.png")
 
     if "spectrum_f" in a:
-        fig, ax = plt.subplots(figsize=(5.5, 4))
-        ax.loglog(a["spectrum_f"], a["spectrum_p"], lw=0.8, label="measured")
+        fig, ax = plt.subplots(figsize=(6.4, 4.6))
+        f_data, p_data = a["spectrum_f"], a["spectrum_p"]
+        ax.loglog(f_data, p_data, lw=0.8, label="measured")
         if "null_f" in a:
-            ax.loglog(a["null_f"], a["null_p"], lw=0.8, color="0.6", label="shot-noise null")
+            ratio = r.get("null_variance_ratio")
+            variance = f", variance {ratio:.2f} of the data's" if ratio else ""
+            ax.loglog(
+                a["null_f"], a["null_p"], lw=0.8, color="0.6", label=f"shot-noise null{variance}"
+            )
         if "fit" in a:
             slope, intercept, lo, hi = a["fit"]
             f = np.geomspace(lo, hi, 20)
@@ -106,17 +113,48 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
             ax.loglog(
                 f, 10**intercept * f**slope, "r", lw=2, label=f"slope {slope:.2f} ± {err:.2f}"
             )
+        band = r.get("spectrum_band_hz")
+        if band:
+            ax.axvspan(*band, color="tab:red", alpha=0.08, label="band below the cut-offs")
+        # the paper's slope, through the middle of the measured spectrum, for the eye
+        mid = len(f_data) // 2
+        ref = p_data[mid] * (f_data / f_data[mid]) ** -2.7
+        ax.loglog(f_data, ref, "k:", lw=0.8, label="the paper's slope -2.7")
+        cut = r.get("spectrum_cutoffs_hz") or {}
+        for name, value in (
+            ("box transit", cut.get("box_crossing")),
+            ("100-step mean", cut.get("averaging")),
+        ):
+            if value:
+                ax.axvline(value, color="0.4", ls="--", lw=0.7)
+                ax.text(value, p_data.max(), f" {name}", fontsize=7, rotation=90, va="top")
+        nyquist = f_data[-1]
+        ax.axvline(nyquist, color="0.4", ls=":", lw=0.7)
+        ax.text(nyquist, p_data.max(), " Nyquist", fontsize=7, rotation=90, va="top", ha="right")
+        ax.set_ylim(p_data.min() / 10, p_data.max() * 10)
         ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel("power")
-        ax.legend(fontsize=8)
+        ax.set_ylabel("power ((particles/box)² / Hz)")
+        if r.get("spectrum_note"):
+            ax.set_title(textwrap.fill(r["spectrum_note"], 95), fontsize=7)
+        ax.legend(fontsize=7, loc="lower left")
         save(fig, "spectrum.png")
 
     if len(a.get("outflow_t", [])):
         fig, ax = plt.subplots(figsize=(5.5, 3.5))
         ax.step(a["outflow_t"], a["outflow_n"], where="post")
         if r.get("discharge_rate"):
+            _mark_window(ax, r.get("discharge_window_s"), "fitted window")
             ax.set_title(f"steady rate {r['discharge_rate']:.1f} ± {r['discharge_rate_err']:.1f}/s")
+            ax.legend(fontsize=7)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("particles discharged")
         save(fig, "outflow.png")
     return written
+
+
+def _mark_window(ax: Any, window: list[float] | None, label: str) -> None:
+    """Shade the time window a measurement used (an infinite end runs to the plot's edge)."""
+    if window:
+        lo, hi = window
+        right = ax.get_xlim()[1] if not np.isfinite(hi) else hi
+        ax.axvspan(lo, right, color="tab:green", alpha=0.1, label=label)
