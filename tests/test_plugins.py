@@ -12,48 +12,39 @@ import granflow
 from granflow.errors import PluginError
 from granflow.plugins import PluginManager
 
-PLUGIN_SOURCE = textwrap.dedent(
-    '''
-    import granflow
+STICTION = """
+import granflow
 
-    class Stiction(granflow.ForceLaw):
-        """Adds a constant tangential drag while touching (test plugin)."""
-        phase = "tangential"
+class Stiction(granflow.ForceLaw):
+    \"\"\"Adds a constant tangential drag while touching (test plugin).\"\"\"
+    phase = "tangential"
 
-        def __init__(self, f0: float = 1.0) -> None:
-            self.f0 = f0
+    def __init__(self, f0: float = 1.0) -> None:
+        self.f0 = f0
 
-        def add_forces(self, contacts):
-            contacts.ft -= self.f0 * contacts.touch
+    def add_forces(self, contacts):
+        contacts.ft -= self.f0 * contacts.touch
+"""
 
+# the law published by a module-level hook function
+PLUGIN_SOURCE = STICTION + textwrap.dedent(
+    """
     @granflow.hookimpl
     def granflow_force_laws():
         return {"stiction": Stiction}
-    '''
+    """
 )
 
-
-CLASS_SOURCE = textwrap.dedent(
-    '''
-    import granflow
-
-    class Stiction(granflow.ForceLaw):
-        """Adds a constant tangential drag while touching (test plugin)."""
-        phase = "tangential"
-
-        def __init__(self, f0: float = 1.0) -> None:
-            self.f0 = f0
-
-        def add_forces(self, contacts):
-            contacts.ft -= self.f0 * contacts.touch
-
+# the same law published by a plugin class, and by an instance of it
+CLASS_SOURCE = STICTION + textwrap.dedent(
+    """
     class StictionPlugin:
         @granflow.hookimpl
         def granflow_force_laws(self):
             return {"stiction": Stiction}
 
     INSTANCE = StictionPlugin()
-    '''
+    """
 )
 
 

@@ -9,8 +9,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .base import draw_discs as _discs
-from .base import pyplot
+from .base import hopper_panel, pyplot
 
 plt = pyplot()
 
@@ -55,17 +54,14 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
         )
         fig, axes = plt.subplots(*shape, figsize=size, squeeze=False)
         for ax, k in zip(axes.ravel(), snaps, strict=True):
-            _discs(ax, walls, a["walls_diam"], "0.35")
             pos, diam = a[f"snap{k}_pos"], a[f"snap{k}_diam"]
             still = np.isin(a[f"snap{k}_ids"], a.get("stagnant_ids", np.empty(0, np.int64)))
-            _discs(ax, pos[~still], diam[~still], "tab:orange")
-            _discs(ax, pos[still], diam[still], "tab:blue")  # stagnant: never moved again
-            ax.set_xlim(-x_extent, x_extent)
-            ax.set_ylim(-6, y_top)
-            ax.set_aspect("equal")
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.set_title(f"step {int(a[f'snap{k}_step']):,}", fontsize=9)
+            layers = [  # stagnant ones (never moved again) in blue
+                (pos[~still], diam[~still], "tab:orange"),
+                (pos[still], diam[still], "tab:blue"),
+            ]
+            title = f"step {int(a[f'snap{k}_step']):,}"
+            hopper_panel(ax, (walls, a["walls_diam"]), layers, (x_extent, -6, y_top), title)
         if len(a.get("stagnant_ids", [])):
             fig.suptitle(f"blue: the {len(a['stagnant_ids'])} stagnant particles", fontsize=9)
         save(fig, "snapshots.png")

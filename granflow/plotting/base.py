@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -37,3 +38,25 @@ def draw_discs(ax, pos: np.ndarray, diam: np.ndarray, color: str) -> None:  # no
             edgecolors="none",
         )
     )
+
+
+def hopper_panel(
+    ax: Any,
+    walls: tuple[np.ndarray, np.ndarray],
+    layers: list[tuple[np.ndarray, np.ndarray, str]],
+    limits: tuple[float, float, float],
+    title: str,
+) -> None:
+    """One snapshot of a hopper: the wall discs in grey, then each (positions, diameters,
+    colour) layer, to scale, in x from -limits[0] to limits[0] and y from limits[1] to
+    limits[2], without ticks."""
+    draw_discs(ax, walls[0], walls[1], "0.35")
+    for pos, diam, color in layers:
+        draw_discs(ax, pos, diam, color)
+    x_extent, y_bottom, y_top = limits
+    ax.set_xlim(-x_extent, x_extent)
+    ax.set_ylim(y_bottom, y_top)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(title, fontsize=9)

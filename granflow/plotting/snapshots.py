@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import GranflowError
-from .base import draw_discs, pyplot
+from .base import hopper_panel, pyplot
 
 
 def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
@@ -23,14 +23,9 @@ def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
     x_extent = np.abs(wall_pos.real).max(initial=10.0) + 1
     y_top = wall_pos.imag.max(initial=10.0) + 1
     for k, ax in enumerate(axes[0]):
-        draw_discs(ax, wall_pos, wall_diam, "0.35")
-        draw_discs(ax, data[f"pos_{k}"], data[f"diam_{k}"], "tab:orange")
-        ax.set_xlim(-x_extent, x_extent)
-        ax.set_ylim(-8, y_top)
-        ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_title(f"{int(steps[k]):,} steps\n{len(data[f'pos_{k}'])} particles", fontsize=9)
+        layers = [(data[f"pos_{k}"], data[f"diam_{k}"], "tab:orange")]
+        title = f"{int(steps[k]):,} steps\n{len(data[f'pos_{k}'])} particles"
+        hopper_panel(ax, (wall_pos, wall_diam), layers, (x_extent, -8, y_top), title)
     fig.tight_layout()
     target = Path(out) if out is not None else Path(run_dir) / "snapshots.png"
     fig.savefig(target, dpi=110)
