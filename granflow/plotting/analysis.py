@@ -3,19 +3,25 @@ spectrum with its fit and the shot-noise null model, outflow curve."""
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
+from typing import Any, Protocol
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .base import hopper_panel, pyplot
 
-from ..figures import draw_discs as _discs  # noqa: E402
-from .report import Analysis  # noqa: E402
+plt = pyplot()
 
 
-def analysis_figures(analysis: Analysis, out_dir: Path) -> list[Path]:
+class AnalysisLike(Protocol):
+    """What the figures read of an analysis (``granflow.analysis.report.Analysis``)."""
+
+    results: dict[str, Any]
+    arrays: dict[str, np.ndarray]
+
+
+def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
     """Write the PNG figures of ``analysis`` into ``out_dir``; returns their paths."""
     a, r = analysis.arrays, analysis.results
     written: list[Path] = []
@@ -48,17 +54,14 @@ def analysis_figures(analysis: Analysis, out_dir: Path) -> list[Path]:
         )
         fig, axes = plt.subplots(*shape, figsize=size, squeeze=False)
         for ax, k in zip(axes.ravel(), snaps, strict=True):
-            _discs(ax, walls, a["walls_diam"], "0.35")
             pos, diam = a[f"snap{k}_pos"], a[f"snap{k}_diam"]
             still = np.isin(a[f"snap{k}_ids"], a.get("stagnant_ids", np.empty(0, np.int64)))
-            _discs(ax, pos[~still], diam[~still], "tab:orange")
-            _discs(ax, pos[still], diam[still], "tab:blue")  # stagnant: never moved again
-            ax.set_xlim(-x_extent, x_extent)
-            ax.set_ylim(-6, y_top)
-            ax.set_aspect("equal")
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.set_title(f"step {int(a[f'snap{k}_step']):,}", fontsize=9)
+            layers = [  # stagnant ones (never moved again) in blue
+                (pos[~still], diam[~still], "tab:orange"),
+                (pos[still], diam[still], "tab:blue"),
+            ]
+            title = f"step {int(a[f'snap{k}_step']):,}"
+            hopper_panel(ax, (walls, a["walls_diam"]), layers, (x_extent, -6, y_top), title)
         if len(a.get("stagnant_ids", [])):
             fig.suptitle(f"blue: the {len(a['stagnant_ids'])} stagnant particles", fontsize=9)
         save(fig, "snapshots.png")
@@ -83,16 +86,22 @@ def analysis_figures(analysis: Analysis, out_dir: Path) -> list[Path]:
         save(fig, "space_time_density.png")
         fig, ax = plt.subplots(figsize=(9, 2.8))
         ax.plot(t, a["density_probe"], lw=0.6)
+        _mark_window(ax, r.get("steady_window_s"), "steady window")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("particles per box")
-        ax.set_title("density 6 d0 above the outlet")
+        ax.set_title("density 6 d0 above the outlet (100-step means)")
         save(fig, "probe_density.png")
 
     if "spectrum_f" in a:
-        fig, ax = plt.subplots(figsize=(5.5, 4))
-        ax.loglog(a["spectrum_f"], a["spectrum_p"], lw=0.8, label="measured")
+        fig, ax = plt.subplots(figsize=(6.4, 4.6))
+        f_data, p_data = a["spectrum_f"], a["spectrum_p"]
+        ax.loglog(f_data, p_data, lw=0.8, label="measured")
         if "null_f" in a:
-            ax.loglog(a["null_f"], a["null_p"], lw=0.8, color="0.6", label="shot-noise null")
+            ratio = r.get("null_variance_ratio")
+            variance = f", variance {ratio:.2f} of the data's" if ratio else ""
+            ax.loglog(
+                a["null_f"], a["null_p"], lw=0.8, color="0.6", label=f"shot-noise null{variance}"
+            )
         if "fit" in a:
             slope, intercept, lo, hi = a["fit"]
             f = np.geomspace(lo, hi, 20)
@@ -100,17 +109,48 @@ def analysis_figures(analysis: Analysis, out_dir: Path) -> list[Path]:
             ax.loglog(
                 f, 10**intercept * f**slope, "r", lw=2, label=f"slope {slope:.2f} ± {err:.2f}"
             )
+        band = r.get("spectrum_band_hz")
+        if band:
+            ax.axvspan(*band, color="tab:red", alpha=0.08, label="band below the cut-offs")
+        # the paper's slope, through the middle of the measured spectrum, for the eye
+        mid = len(f_data) // 2
+        ref = p_data[mid] * (f_data / f_data[mid]) ** -2.7
+        ax.loglog(f_data, ref, "k:", lw=0.8, label="the paper's slope -2.7")
+        cut = r.get("spectrum_cutoffs_hz") or {}
+        for name, value in (
+            ("box transit", cut.get("box_crossing")),
+            ("100-step mean", cut.get("averaging")),
+        ):
+            if value:
+                ax.axvline(value, color="0.4", ls="--", lw=0.7)
+                ax.text(value, p_data.max(), f" {name}", fontsize=7, rotation=90, va="top")
+        nyquist = f_data[-1]
+        ax.axvline(nyquist, color="0.4", ls=":", lw=0.7)
+        ax.text(nyquist, p_data.max(), " Nyquist", fontsize=7, rotation=90, va="top", ha="right")
+        ax.set_ylim(p_data.min() / 10, p_data.max() * 10)
         ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel("power")
-        ax.legend(fontsize=8)
+        ax.set_ylabel("power ((particles/box)² / Hz)")
+        if r.get("spectrum_note"):
+            ax.set_title(textwrap.fill(r["spectrum_note"], 95), fontsize=7)
+        ax.legend(fontsize=7, loc="lower left")
         save(fig, "spectrum.png")
 
     if len(a.get("outflow_t", [])):
         fig, ax = plt.subplots(figsize=(5.5, 3.5))
         ax.step(a["outflow_t"], a["outflow_n"], where="post")
         if r.get("discharge_rate"):
+            _mark_window(ax, r.get("discharge_window_s"), "fitted window")
             ax.set_title(f"steady rate {r['discharge_rate']:.1f} ± {r['discharge_rate_err']:.1f}/s")
+            ax.legend(fontsize=7)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("particles discharged")
         save(fig, "outflow.png")
     return written
+
+
+def _mark_window(ax: Any, window: list[float] | None, label: str) -> None:
+    """Shade the time window a measurement used (an infinite end runs to the plot's edge)."""
+    if window:
+        lo, hi = window
+        right = ax.get_xlim()[1] if not np.isfinite(hi) else hi
+        ax.axvspan(lo, right, color="tab:green", alpha=0.1, label=label)

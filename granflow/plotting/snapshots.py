@@ -1,0 +1,33 @@
+"""A run's snapshots side by side (``granflow plot``), from ``snapshots.npz``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import GranflowError
+from .base import hopper_panel, pyplot
+
+
+def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
+    """Draw every frame of ``run_dir/snapshots.npz`` side by side (the paper's Fig. 1)."""
+    source = Path(run_dir) / "snapshots.npz"
+    if not source.is_file():
+        raise GranflowError(f"{source}: no such file (the scene needs [observers.snapshots])")
+    data = np.load(source)
+    steps = data["steps"]
+    plt = pyplot()
+    wall_pos, wall_diam = data["wall_pos"], data["wall_diam"]
+    fig, axes = plt.subplots(1, len(steps), figsize=(2.6 * len(steps), 5.2), squeeze=False)
+    x_extent = np.abs(wall_pos.real).max(initial=10.0) + 1
+    y_top = wall_pos.imag.max(initial=10.0) + 1
+    for k, ax in enumerate(axes[0]):
+        layers = [(data[f"pos_{k}"], data[f"diam_{k}"], "tab:orange")]
+        title = f"{int(steps[k]):,} steps\n{len(data[f'pos_{k}'])} particles"
+        hopper_panel(ax, (wall_pos, wall_diam), layers, (x_extent, -8, y_top), title)
+    fig.tight_layout()
+    target = Path(out) if out is not None else Path(run_dir) / "snapshots.png"
+    fig.savefig(target, dpi=110)
+    plt.close(fig)
+    return target
