@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 import granflow
+from granflow import checkpoint
 
 THETA = 30.0  # the paper's Fig. 1 opening angle, degrees
 BASE_N = 1500  # particles of the paper's Fig. 1
@@ -437,6 +438,7 @@ def _recipe_key(n: int, kind: str) -> str:
             "drag": [DRAG_LENGTH, DRAG_MAX, DRAG_EVERY, SETTLE_FREE],
             "forces": PAPER_FORCES,
             "granflow": granflow.__version__,
+            "checkpoint": checkpoint.FORMAT,  # a cached pile is a checkpoint of this format
             "recipe": RECIPE_VERSION,
             "density": DEPOSIT_DENSITY,
             "load": LOAD_FACTOR,
