@@ -490,7 +490,8 @@ def _sweep(args: argparse.Namespace) -> int:
     """``granflow sweep``: list, plot, or run a study and write its tables and plots."""
     try:
         from . import study
-        from .study import plots
+        from .plotting import study as plots
+        from .study import beverloo
     except ImportError as exc:
         extra = "needs the sweep extra: pip install 'granflow[sweep]'"
         raise SceneError("sweep", exc.name, extra) from None
@@ -499,6 +500,7 @@ def _sweep(args: argparse.Namespace) -> int:
             print(f"{name:12s} {study.load_spec(name).description}")
         return 0
     if args.plot is not None:
+        beverloo.write_fits(args.plot, "--plot")
         for path in plots.write_plots(args.plot):
             print(f"wrote {path}")
         return 0
@@ -526,7 +528,8 @@ def _sweep(args: argparse.Namespace) -> int:
     for r in failed[:5]:
         where = ", ".join(f"{c} = {r[c]}" for c in ["seed", *spec.columns])
         print(f"granflow: failed run ({where}): {r['error']}", file=sys.stderr)
-    for path in plots.write_plots(out, missing_ok=True):
+    fits = beverloo.write_fits(out)
+    for path in [*([fits] if fits else []), *plots.write_plots(out, missing_ok=True)]:
         print(f"wrote {path}")
     return 0
 

@@ -23,8 +23,9 @@ pytest.importorskip("pyarrow")
 import granflow  # noqa: E402
 from granflow.analysis.discharge import beverloo  # noqa: E402
 from granflow.cli import main  # noqa: E402
+from granflow.plotting.study import write_plots  # noqa: E402
 from granflow.study import load_spec, local_client, plan, run_key  # noqa: E402
-from granflow.study.plots import RHO, beverloo_fits, write_plots  # noqa: E402
+from granflow.study.beverloo import RHO, beverloo_fits  # noqa: E402
 from granflow.study.table import read_table  # noqa: E402
 
 SUMMARY_KEYS = ("particles_remaining", "particles_discharged", "max_overlap_ratio", "steps")

@@ -1,6 +1,6 @@
 """A study's plots: each metric against each grid key (seeds as points, means with
-standard-error bars) and, for an outlet grid, the 2D Beverloo fit with the exponent fixed at
-3/2 and free (``beverloo.json``, ``beverloo.png``). Needs matplotlib (the ``plot`` extra)."""
+standard-error bars) and, for an outlet grid, the 2D Beverloo fits of ``beverloo.json``
+(``beverloo.png``). Needs matplotlib (the ``plot`` extra)."""
 
 from __future__ import annotations
 
@@ -12,23 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.discharge import fit_beverloo, fit_beverloo_free
-from ..errors import SceneError
-from ..io import atomic_write, write_json
-from .table import read_table
+from ..errors import GranflowError, SceneError
+from ..io import atomic_write
+from ..study.beverloo import groups, law, mean_sem, ok_rows
+from .base import pyplot
 
-OUTLET, RATE = "hopper.outlet", "discharge_rate"
-RHO = 0.82 / (math.pi / 4)  # particles per d0^2 of a dense random packing, as in analyze
 SKIP = {"seed", "steps", "simulated_time", "task_time_s"}
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _metrics(rows: list[dict[str, Any]], columns: list[str]) -> list[str]:
@@ -45,14 +34,6 @@ def _metrics(rows: list[dict[str, Any]], columns: list[str]) -> list[str]:
     return out
 
 
-def _groups(rows: list[dict[str, Any]], others: list[str]) -> dict[str, list[dict[str, Any]]]:
-    groups: dict[str, list[dict[str, Any]]] = {}
-    for r in rows:
-        label = ", ".join(f"{c} = {r.get(c)}" for c in others)
-        groups.setdefault(label, []).append(r)
-    return groups
-
-
 def _positions(values: list[Any]) -> tuple[dict[Any, float], list[str] | None]:
     """x of each grid value: itself when numeric, else its index with tick labels."""
     distinct = list(dict.fromkeys(values))
@@ -61,16 +42,9 @@ def _positions(values: list[Any]) -> tuple[dict[Any, float], list[str] | None]:
     return {v: float(k) for k, v in enumerate(distinct)}, [str(v) for v in distinct]
 
 
-def _mean_sem(values: list[float]) -> tuple[float, float]:
-    a = np.asarray([v for v in values if v is not None and math.isfinite(v)], float)
-    if not len(a):
-        return math.nan, math.nan
-    return float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else 0.0
-
-
 def _ensemble(ax: Any, seeds: list[int], values: list[Any]) -> None:
     """Each seed's value, and the mean with its standard error as a band."""
-    mean, sem = _mean_sem(values)
+    mean, sem = mean_sem(values)
     ax.plot(seeds, [math.nan if v is None else v for v in values], "o", color="C0")
     ax.axhline(mean, color="C1")
     ax.axhspan(mean - sem, mean + sem, color="C1", alpha=0.25)
@@ -81,13 +55,13 @@ def _grid_points(ax: Any, x: list[float], y: list[Any], colour: str, label: str)
     """Each run as a faint point, each grid point's mean with its standard-error bar."""
     ax.plot(x, [math.nan if v is None else v for v in y], ".", color=colour, alpha=0.4)
     points = sorted(set(x))
-    stats = [_mean_sem([v for xv, v in zip(x, y, strict=True) if xv == p]) for p in points]
+    stats = [mean_sem([v for xv, v in zip(x, y, strict=True) if xv == p]) for p in points]
     means, errors = [m for m, _ in stats], [e for _, e in stats]
     ax.errorbar(points, means, yerr=errors, fmt="o-", color=colour, capsize=3, label=label or None)
 
 
 def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     metrics = _metrics(rows, columns)
     ncols = min(3, max(1, len(metrics)))
     nrows = max(1, math.ceil(len(metrics) / ncols))
@@ -98,7 +72,7 @@ def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: P
         if column == "seed":  # an ensemble without a grid: the seeds and their mean
             _ensemble(ax, [r["seed"] for r in rows], [r.get(metric) for r in rows])
         else:
-            for k, (label, members) in enumerate(_groups(rows, others).items()):
+            for k, (label, members) in enumerate(groups(rows, others).items()):
                 x = [xs[r[column]] for r in members]
                 _grid_points(ax, x, [r.get(metric) for r in members], f"C{k % 10}", label)
         ax.set_xlabel(column)
@@ -116,49 +90,8 @@ def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: P
     return path
 
 
-def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> list[dict]:
-    """Per group of the other grid keys: the seed means of the rate per outlet and both
-    Beverloo fits (weighted by the seed standard errors), or the reason there is none."""
-    fits = []
-    for label, members in _groups(rows, others).items():
-        outlets = sorted({r[OUTLET] for r in members})
-        stats = [_mean_sem([r.get(RATE) for r in members if r[OUTLET] == D]) for D in outlets]
-        keep = [k for k, s in enumerate(stats) if math.isfinite(s[0])]
-        D = np.array([outlets[k] for k in keep], float)
-        W = np.array([stats[k][0] for k in keep])
-        err = np.array([stats[k][1] for k in keep])
-        sigma = err if len(err) and (err > 0).all() else None
-        entry: dict[str, Any] = {
-            "group": label,
-            "rho_per_d0_squared": RHO,
-            "g": g,
-            "outlet": D.tolist(),
-            "rate_mean": W.tolist(),
-            "rate_sem": err.tolist(),
-        }
-        for name, fit in (("fixed", fit_beverloo), ("free", fit_beverloo_free)):
-            try:
-                result = fit(D, W, sigma, rho=RHO, g=g)
-            except (ValueError, RuntimeError) as exc:
-                entry[name] = {"error": str(exc)}
-                continue
-            entry[name] = {k: v for k, v in vars(result).items() if k != "covariance"}
-            if sigma is not None:  # how well the law fits the means, given their errors
-                model = _law(D, entry[name], g)
-                dof = max(len(D) - len(result.covariance), 1)
-                entry[name]["chi2_per_dof"] = float((((W - model) / sigma) ** 2).sum() / dof)
-        fits.append(entry)
-    return fits
-
-
-def _law(D: np.ndarray, fit: dict[str, float], g: float) -> np.ndarray:
-    """The fitted law at outlets D: exponent 3/2, or the fitted one."""
-    shifted = np.clip(np.asarray(D, float) - fit["k"], 0.0, None) ** fit.get("beta", 1.5)
-    return fit["C"] * RHO * math.sqrt(g) * shifted
-
-
 def _beverloo_figure(fits: list[dict], path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for k, entry in enumerate(fits):
         colour = f"C{k % 10}"
@@ -173,10 +106,10 @@ def _beverloo_figure(fits: list[dict], path: Path) -> Path:
             )
             if "chi2_per_dof" in fixed:
                 label += f", χ²/dof = {fixed['chi2_per_dof']:.1f}"
-            ax.plot(grid, _law(grid, fixed, entry["g"]), "-", color=colour, label=label)
+            ax.plot(grid, law(grid, fixed, entry["g"]), "-", color=colour, label=label)
         if "beta" in free:
             label = f"exponent free: {free['beta']:.2f} ± {free['beta_err']:.2f}"
-            ax.plot(grid, _law(grid, free, entry["g"]), "--", color=colour, label=label)
+            ax.plot(grid, law(grid, free, entry["g"]), "--", color=colour, label=label)
     ax.set_xlabel("outlet D (d0)")
     ax.set_ylabel("discharge rate W (particles/s)")
     ax.set_title("2D Beverloo: W = C ρ √g (D − k d)$^{3/2}$", fontsize=9)
@@ -193,29 +126,25 @@ def _safe(name: str) -> str:
 
 
 def write_plots(folder: Path, missing_ok: bool = False) -> list[Path]:
-    """Draw a study folder's plots from ``results.parquet`` and ``sweep.json``; without
-    matplotlib, nothing when ``missing_ok``, else a SceneError."""
+    """Draw a study folder's plots from ``results.parquet``, ``sweep.json`` and
+    ``beverloo.json``; without matplotlib, nothing when ``missing_ok``, else a SceneError."""
     folder = Path(folder)
-    if not (folder / "results.parquet").is_file() or not (folder / "sweep.json").is_file():
-        raise SceneError("--plot", str(folder), "no results.parquet and sweep.json there")
+    rows, meta = ok_rows(folder, "--plot")
     try:
-        _pyplot()
-    except ImportError:
+        pyplot()
+    except GranflowError:
         if missing_ok:
             return []
         raise SceneError("--plot", str(folder), "needs matplotlib (the plot extra)") from None
-    meta = json.loads((folder / "sweep.json").read_text())
-    columns = list(meta["columns"])
-    rows = [r for r in read_table(folder / "results.parquet").to_pylist() if r["status"] == "ok"]
     if not rows:
         return []
+    columns = list(meta["columns"])
     varied = [c for c in columns if len({json.dumps(r.get(c)) for r in rows}) > 1]
     written = [
         _figure(rows, column, columns, folder / f"plot_{_safe(column)}.png")
         for column in (varied or ["seed"])
     ]
-    if OUTLET in columns and RATE in rows[0]:
-        fits = beverloo_fits(rows, [c for c in columns if c != OUTLET], float(meta["gravity"]))
-        write_json(folder / "beverloo.json", fits)
-        written += [folder / "beverloo.json", _beverloo_figure(fits, folder / "beverloo.png")]
+    fits = folder / "beverloo.json"
+    if fits.is_file():
+        written.append(_beverloo_figure(json.loads(fits.read_text()), folder / "beverloo.png"))
     return written

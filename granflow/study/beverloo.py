@@ -1,0 +1,102 @@
+"""The 2D Beverloo law fitted to a study's outlet grid: per group of the other grid keys,
+the seed means of the discharge rate per outlet, the fit with the exponent fixed at 3/2 and
+with it free, and how well each fits given the seed errors (``beverloo.json``)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..analysis.discharge import fit_beverloo, fit_beverloo_free
+from ..errors import SceneError
+from ..io import write_json
+from .table import read_table
+
+OUTLET, RATE = "hopper.outlet", "discharge_rate"
+RHO = 0.82 / (math.pi / 4)  # particles per d0^2 of a dense random packing, as in analyze
+
+
+def groups(rows: list[dict[str, Any]], others: list[str]) -> dict[str, list[dict[str, Any]]]:
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        label = ", ".join(f"{c} = {r.get(c)}" for c in others)
+        groups.setdefault(label, []).append(r)
+    return groups
+
+
+def mean_sem(values: list[float]) -> tuple[float, float]:
+    """Mean and standard error of the finite values (NaN without any)."""
+    a = np.asarray([v for v in values if v is not None and math.isfinite(v)], float)
+    if not len(a):
+        return math.nan, math.nan
+    return float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else 0.0
+
+
+def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> list[dict]:
+    """Per group of the other grid keys: the seed means of the rate per outlet and both
+    Beverloo fits (weighted by the seed standard errors), or the reason there is none."""
+    fits = []
+    for label, members in groups(rows, others).items():
+        outlets = sorted({r[OUTLET] for r in members})
+        stats = [mean_sem([r.get(RATE) for r in members if r[OUTLET] == D]) for D in outlets]
+        keep = [k for k, s in enumerate(stats) if math.isfinite(s[0])]
+        D = np.array([outlets[k] for k in keep], float)
+        W = np.array([stats[k][0] for k in keep])
+        err = np.array([stats[k][1] for k in keep])
+        sigma = err if len(err) and (err > 0).all() else None
+        entry: dict[str, Any] = {
+            "group": label,
+            "rho_per_d0_squared": RHO,
+            "g": g,
+            "outlet": D.tolist(),
+            "rate_mean": W.tolist(),
+            "rate_sem": err.tolist(),
+        }
+        for name, fit in (("fixed", fit_beverloo), ("free", fit_beverloo_free)):
+            try:
+                result = fit(D, W, sigma, rho=RHO, g=g)
+            except (ValueError, RuntimeError) as exc:
+                entry[name] = {"error": str(exc)}
+                continue
+            entry[name] = {k: v for k, v in vars(result).items() if k != "covariance"}
+            if sigma is not None:  # how well the law fits the means, given their errors
+                model = law(D, entry[name], g)
+                dof = max(len(D) - len(result.covariance), 1)
+                entry[name]["chi2_per_dof"] = float((((W - model) / sigma) ** 2).sum() / dof)
+        fits.append(entry)
+    return fits
+
+
+def law(D: np.ndarray, fit: dict[str, float], g: float) -> np.ndarray:
+    """The fitted law at outlets D: exponent 3/2, or the fitted one."""
+    shifted = np.clip(np.asarray(D, float) - fit["k"], 0.0, None) ** fit.get("beta", 1.5)
+    return fit["C"] * RHO * math.sqrt(g) * shifted
+
+
+def ok_rows(folder: Path, field: str = "study") -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """The finished runs of a study folder and its ``sweep.json``; a folder without them is
+    refused naming ``field``."""
+    if (
+        not (Path(folder) / "results.parquet").is_file()
+        or not (Path(folder) / "sweep.json").is_file()
+    ):
+        raise SceneError(field, str(folder), "no results.parquet and sweep.json there")
+    meta = json.loads((Path(folder) / "sweep.json").read_text())
+    rows = read_table(Path(folder) / "results.parquet").to_pylist()
+    return [r for r in rows if r["status"] == "ok"], meta
+
+
+def write_fits(folder: Path, field: str = "study") -> Path | None:
+    """``beverloo.json`` of a study with an outlet grid and discharge rates (else None)."""
+    rows, meta = ok_rows(folder, field)
+    columns = list(meta["columns"])
+    if not rows or OUTLET not in columns or RATE not in rows[0]:
+        return None
+    fits = beverloo_fits(rows, [c for c in columns if c != OUTLET], float(meta["gravity"]))
+    path = Path(folder) / "beverloo.json"
+    write_json(path, fits)
+    return path
