@@ -168,7 +168,7 @@ def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]
     for name in ("fig1_seeds", "beverloo", "friction", "dt_pareto", "waves"):
         assert name in listing
     waves = plan(load_spec("waves"))
-    assert len(waves) == 16 and {t["cells"]["hopper.theta"] for t in waves} == {10, 30, 60, 90}
+    assert len(waves) == 16 and {t["scene"]["hopper"]["theta"] for t in waves} == {10, 30, 60, 90}
     bev = plan(load_spec("beverloo"))
     assert len(bev) == 48 and {t["cells"]["hopper.outlet"] for t in bev} == set(range(5, 17))
     pareto = plan(load_spec("dt_pareto"))
