@@ -165,7 +165,7 @@ def _toml(data: dict[str, Any]) -> str:
 def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", "--list"]) == 0
     listing = capsys.readouterr().out
-    for name in ("fig1_seeds", "beverloo", "friction", "dt_pareto", "waves"):
+    for name in ("fig1_seeds", "beverloo", "friction", "dt_pareto", "waves", "unknowns", "fill"):
         assert name in listing
     waves = plan(load_spec("waves"))
     assert len(waves) == 16 and {t["scene"]["hopper"]["theta"] for t in waves} == {10, 30, 60, 90}

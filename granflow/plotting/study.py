@@ -81,7 +81,7 @@ def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: P
             ax.set_xticks(range(len(ticks)), ticks, rotation=30, fontsize=7)
     for ax in list(axes.flat)[len(metrics) :]:
         ax.set_visible(False)
-    if others and metrics:
+    if others and metrics and axes.flat[0].get_legend_handles_labels()[1]:
         axes.flat[0].legend(fontsize=6)
     fig.suptitle(f"seeds as points, mean ± standard error over seeds ({len(rows)} runs)")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
