@@ -228,7 +228,8 @@ def side_by_side(
     lammps = load_lammps()
     if lammps is None:
         raise RuntimeError("LAMMPS is not importable here (pip install lammps mpich)")
-    scene = granflow.load_scene(scene_name, overrides)
+    loaded = granflow.load_scene(scene_name, overrides)
+    scene = granflow.Scene({k: v for k, v in loaded.data.items() if k != "observers"})
     steps = scene.steps if steps is None else steps
     sample_every = max(1, min(sample_every, steps))
     counter = CountObserver(sample_every)
