@@ -41,13 +41,18 @@ from typing import Any
 from .errors import SceneError
 
 
-class _Required:
+class _Marker:
+    """A default that is no value: ``REQUIRED`` or ``ABSENT``."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
     def __repr__(self) -> str:
-        return "required"
+        return self.name
 
 
-REQUIRED: Any = _Required()  # a Param default: the value must be given
-ABSENT: Any = type("_Absent", (), {"__repr__": lambda self: "optional"})()  # may be left out
+REQUIRED: Any = _Marker("required")  # a Param default: the value must be given
+ABSENT: Any = _Marker("optional")  # a Param default: the key may be left out
 
 
 class Converter:

@@ -69,7 +69,6 @@ class Simulation:
         placing: Callable[[int, int], None] | None = None,
     ) -> None:
         self.scene = scene
-        self._placing = placing
         self.output_dir = None if output_dir is None else Path(output_dir)
         self.plugins = plugins or default_manager()
         self.rng = np.random.default_rng(scene.seed)

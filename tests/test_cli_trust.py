@@ -68,9 +68,7 @@ def test_a_folder_of_another_run_is_refused_unless_forced(
     assert json.loads((out / "summary.json").read_text())["seed"] == 5
 
 
-def test_force_clears_only_a_runs_own_files(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_force_clears_only_a_runs_own_files(tmp_path: Path) -> None:
     (tmp_path / "thesis.tex").write_text("years of work")
     for seed in ("1", "2"):
         args = ["run", *TINY, "--seed", seed, "--out", str(tmp_path), "--force"]
