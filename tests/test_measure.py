@@ -84,3 +84,37 @@ def test_report_from_a_live_record(tmp_path: Path) -> None:
     assert results["density_source"].startswith("density observer")
     names = {p.name for p in paths}
     assert {"snapshots.png", "space_time_density.png", "outflow.png", "spectrum.png"} <= names
+
+
+def test_a_jam_that_never_clears_ends_the_steady_window_of_a_refilled_run() -> None:
+    record = MemoryRecord(every=1000)
+    scene = granflow.load_scene(
+        "small_hopper",
+        [
+            "hopper.outlet=2.2",
+            "hopper.height=32",
+            "scene.steps=12000",
+            "observers.clogs.quiet=0.3",
+            "sources.refill.every=100",
+        ],
+    )
+    granflow.Simulation(scene, observers=[record]).run()
+    events = list(record.events())
+    results = analyze(record).results
+    last_discharge = max(e["t"] for e in events if e["type"] == "discharged")
+    assert events[-1]["type"] != "clog_ended"  # the outlet stays blocked to the end
+    assert results["jammed_at_s"] == pytest.approx(last_discharge)
+    assert results["flowing_at_end"] is False
+    assert results["steady_window_s"][1] == results["jammed_at_s"]
+
+
+def test_a_draining_hopper_is_flowing_until_it_empties() -> None:
+    record = MemoryRecord(every=1000)
+    scene = granflow.load_scene("small_hopper", ["scene.steps=6000"])
+    sim = granflow.Simulation(scene, observers=[record])
+    sim.run()
+    results = analyze(record).results
+    assert sim.state.n_alive > 0
+    assert results["flowing_at_end"] is True
+    assert results["jammed_at_s"] is None
+    assert sim.time - results["last_discharge_s"] <= 0.5

@@ -312,3 +312,32 @@ def test_the_readme_spec_plans_and_grid_keys_refine_variants() -> None:
     study = spec(grid={"forces.cundall.mu": [0.1]}, variants={"model": variant})
     forces = plan(load_spec(study))[0]["scene"]["forces"]
     assert set(forces) == {"hertz", "cundall"} and forces["cundall"]["mu"] == 0.1
+
+
+def test_set_and_unset_apply_to_every_run_before_the_grid() -> None:
+    study = spec(
+        set={"forces.viscous_shear.gamma_s": 10.0, "hopper.outlet": 6.0},
+        unset=["forces.cundall"],
+        grid={"hopper.outlet": [7.0, 9.0]},
+    )
+    tasks = plan(load_spec(study))
+    assert [t["scene"]["hopper"]["outlet"] for t in tasks] == [7.0, 7.0, 9.0, 9.0]
+    for task in tasks:
+        assert "cundall" not in task["scene"]["forces"]
+        assert task["scene"]["forces"]["viscous_shear"]["gamma_s"] == 10.0
+
+
+@pytest.mark.parametrize(
+    ("sweep", "field"),
+    [
+        ({"set": {"hopper": 1}}, "sweep.set.hopper"),
+        ({"set": {"scene.seed": 3}}, "sweep.set.scene.seed"),
+        ({"set": {"hopper.theta": "wide"}}, "sweep.set.hopper.theta"),
+        ({"unset": ["forces.nothing"]}, "sweep.unset"),
+        ({"unset": "forces.cundall"}, "sweep.unset"),
+    ],
+)
+def test_bad_set_and_unset_name_their_field(sweep: dict[str, Any], field: str) -> None:
+    with pytest.raises(granflow.SceneError) as caught:
+        plan(load_spec(spec(**sweep)))
+    assert caught.value.field == field

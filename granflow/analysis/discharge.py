@@ -220,3 +220,39 @@ def fit_beverloo_free(
     )
     err = np.sqrt(np.diag(pcov))
     return BeverlooFreeFit(*(float(v) for v in popt), *(float(e) for e in err), pcov)
+
+
+FLOW_QUIET = 0.5  # s: a hopper that has let no particle out for this long is not flowing
+
+
+@dataclass(frozen=True)
+class FlowState:
+    """How a run's outflow ended: the last discharge, whether particles still left at the
+    end, and when a jam that never cleared began (None if none)."""
+
+    last_discharge_s: float | None
+    flowing_at_end: bool
+    jammed_at_s: float | None
+
+
+def flow_state(events: list[dict], t_end: float, remaining: int) -> FlowState:
+    """The run's flow state from its events: flowing at ``t_end`` when particles remain and
+    one left within ``FLOW_QUIET``; jammed from the ``since`` of the last ``clog_started``
+    that no ``clog_ended`` follows (the clog detector's events).
+
+    >>> events = [{"type": "discharged", "t": 1.0}, {"type": "clog_started", "t": 1.5,
+    ...           "since": 1.0}]
+    >>> flow_state(events, 9.0, 200)
+    FlowState(last_discharge_s=1.0, flowing_at_end=False, jammed_at_s=1.0)
+    """
+    last = None
+    jammed = None
+    for event in events:
+        if event["type"] == "discharged":
+            last = float(event["t"])
+        elif event["type"] == "clog_started":
+            jammed = float(event.get("since", event["t"]))
+        elif event["type"] == "clog_ended":
+            jammed = None
+    flowing = remaining > 0 and last is not None and t_end - last <= FLOW_QUIET
+    return FlowState(last, flowing, jammed)

@@ -19,7 +19,7 @@ import numpy as np
 from ..record.jsonable import jsonable
 from ..record.model import Frame, RunInfo, Statistics
 from .density import BOX, AxisColumn, WindowMean
-from .discharge import discharge_rate
+from .discharge import discharge_rate, flow_state
 from .spectrum import (
     band_bins,
     band_edge_error,
@@ -229,6 +229,14 @@ def analyze(record: Record) -> Analysis:
     r["particles_remaining"] = (
         int(stats[-1].values["particles"]) if stats else (len(frames[-1].ids) if frames else 0)
     )
+    ends = [e["t"] for e in events] + [x.t for x in stats[-1:]] + [f.t for f in frames[-1:]]
+    t_end = max(ends, default=0.0)
+    flow = flow_state(events, t_end, r["particles_remaining"])
+    r.update(
+        last_discharge_s=flow.last_discharge_s,
+        flowing_at_end=flow.flowing_at_end,
+        jammed_at_s=flow.jammed_at_s,
+    )
 
     window = min(2.0, 0.25 * (frames[-1].t - frames[0].t)) if len(frames) > 1 else 0.0
     stagnant = stagnant_ids(frames, window) if window > 0 else np.empty(0)
@@ -250,10 +258,13 @@ def analyze(record: Record) -> Analysis:
     r.update(density_info)
     result.arrays.update(density_arrays)
     # the steady flow: after the initial fall and fill (10 % discharged) and, in a hopper that
-    # empties, before it runs low (70 %); a refilled hopper stays steady to the end
+    # empties, before it runs low (70 %); a refilled hopper stays steady to the end or until
+    # a jam that never clears
     refilled = any(e["type"] == "inserted" for e in events)
     lo, hi = r.get("discharge_window_s", [0.0, math.inf])
-    steady_window = [lo, math.inf if refilled else hi]
+    if refilled:
+        hi = math.inf if flow.jammed_at_s is None else flow.jammed_at_s
+    steady_window = [lo, hi]
     r["steady_window_s"] = steady_window
     t_density = density_arrays.get("density_t", np.empty(0))
     steady = (t_density >= steady_window[0]) & (t_density <= steady_window[1])

@@ -4,8 +4,17 @@ Import ``granflow.study`` (or call ``granflow.sweep``) only where a study runs: 
 Dask and pyarrow (the ``sweep`` extra), which ``import granflow`` does not.
 """
 
-from .engine import local_client, sweep
+from .engine import local_client, sweep, sweep_many
 from .plan import plan, run_key
 from .spec import Spec, builtin_study_names, load_spec
 
-__all__ = ["Spec", "builtin_study_names", "load_spec", "local_client", "plan", "run_key", "sweep"]
+__all__ = [
+    "Spec",
+    "builtin_study_names",
+    "load_spec",
+    "local_client",
+    "plan",
+    "run_key",
+    "sweep",
+    "sweep_many",
+]

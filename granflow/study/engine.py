@@ -1,13 +1,15 @@
-"""Running a study on Dask: an embedded LocalCluster by default, or any existing cluster.
+"""Running studies on Dask: an embedded LocalCluster by default, or any existing cluster.
 
 Only the runs not yet done are submitted (``client.map(..., retries=K, pure=False)``, one
-task per run key); results are gathered with ``as_completed``, then the tables are rebuilt
-from the run folders, so every run is one row however often the study was interrupted.
+task per run key, the longest first); results are gathered with ``as_completed``, then the
+tables are rebuilt from the run folders, so every run is one row however often the study
+was interrupted.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import importlib.util
 import logging
 import os
@@ -73,33 +75,44 @@ def _no_client() -> Iterator[tuple[Any, bool]]:
     yield None, False
 
 
-def _submit(client: Any, tasks: list[dict[str, Any]], root: Path, retries: int) -> Any:
-    """One Dask task per run, named by the run's key, retried ``retries`` times."""
-    return client.map(
+Job = tuple[dict[str, Any], Path]  # a planned run and the study folder it belongs to
+
+
+def _job_name(job: Job) -> str:
+    """The Dask key of a run: its study folder and its content key (one run may belong to
+    two studies, each with its own copy)."""
+    task, root = job
+    folder = hashlib.sha256(str(root.resolve()).encode()).hexdigest()[:8]
+    return f"granflow-run-{task['key']}-{folder}"
+
+
+def _cost(task: dict[str, Any]) -> float:
+    """A run's relative cost, to start the longest first: steps times particles."""
+    return float(task["steps"]) * float(task["scene"].get("particles", {}).get("count", 1))
+
+
+def _gather(client: Any, jobs: list[Job], retries: int, quiet: bool) -> dict[str, dict]:
+    """Run ``jobs`` (one Dask task each, retried ``retries`` times) and return the files of
+    each by job name; a lost task's message as 'lost'."""
+    from distributed import as_completed
+
+    progress = SweepProgress(len(jobs), enabled=not quiet and sys.stderr.isatty())
+    names = [_job_name(j) for j in jobs]
+    futures = client.map(
         execute,
-        tasks,
-        root=str(root),
-        key=[f"granflow-run-{t['key']}" for t in tasks],
+        [task for task, _ in jobs],
+        [str(root) for _, root in jobs],
+        key=names,
         retries=retries,
         pure=False,
     )
-
-
-def _gather(client: Any, tasks: list[dict[str, Any]], root: Path, retries: int, quiet: bool):
-    """Run ``tasks`` and return the files of each by key; a lost task's message as 'lost'."""
-    from distributed import as_completed
-
-    progress = SweepProgress(len(tasks), enabled=not quiet and sys.stderr.isatty())
-    futures = _submit(client, tasks, root, retries)
-    by_future = {f.key: t["key"] for f, t in zip(futures, tasks, strict=True)}
     files: dict[str, dict[str, Any]] = {}
     for future in as_completed(futures):
-        key = by_future[future.key]
         if future.status == "finished":
-            files[key] = future.result()
+            files[future.key] = future.result()
         else:
-            files[key] = {"lost": f"worker lost: {_exception_line(future)}"}
-        progress.update(failed="summary" not in files[key] or "error" in files[key])
+            files[future.key] = {"lost": f"worker lost: {_exception_line(future)}"}
+        progress.update(failed="summary" not in files[future.key] or "error" in files[future.key])
         future.release()
     progress.close()
     return files
@@ -129,23 +142,54 @@ def sweep(
     ``client`` the runs go to the Dask scheduler at ``scheduler``, or to a LocalCluster of
     ``workers`` processes started and stopped here."""
     spec = load_spec(spec)
-    tasks = plan(spec)  # raises SceneError before anything is written
     root = Path(out) if out is not None else Path("runs") / "sweeps" / spec.name
-    check_writable_folder(root)
-    todo = [t for t in tasks if not is_done(run_dir(root, t["key"]), t["analyze"])]
+    return sweep_many([(spec, root)], client, workers, retries, quiet, scheduler)[0]
+
+
+def sweep_many(
+    studies: list[tuple[str | Path | dict[str, Any] | Spec, str | Path]],
+    client: Any = None,
+    workers: int | None = None,
+    retries: int = 2,
+    quiet: bool = False,
+    scheduler: str | None = None,
+) -> list[Any]:
+    """Several studies, each ``(spec, folder)``, as one batch of runs on one cluster, the
+    longest first so that no core idles at the end; returns each study's table. Every
+    spec is planned (and refused) before anything is written."""
+    planned = []
+    for source, folder in studies:
+        spec = load_spec(source)
+        planned.append((spec, Path(folder), plan(spec)))  # raises SceneError up front
+    for _, root, _ in planned:
+        check_writable_folder(root)
+    todo = [
+        (task, root)
+        for _, root, tasks in planned
+        for task in tasks
+        if not is_done(run_dir(root, task["key"]), task["analyze"])
+    ]
+    todo.sort(key=lambda job: _cost(job[0]), reverse=True)
     files: dict[str, dict[str, Any]] = {}
     connect = _client(client, scheduler, workers, retries) if todo else _no_client()
     with connect as (active, local):  # connected before anything is written
-        root.mkdir(parents=True, exist_ok=True)
-        write_json(root / "sweep.json", _description(spec, tasks))
+        for spec, root, tasks in planned:
+            root.mkdir(parents=True, exist_ok=True)
+            write_json(root / "sweep.json", _description(spec, tasks))
         if todo:
             _announce(active, quiet, local)
-            files = _gather(active, todo, root, retries, quiet)
-    rows = [row(t, files.get(t["key"]) or read_run(run_dir(root, t["key"]))) for t in tasks]
-    table = to_table(rows)
-    write_table(table, root, "results")
-    write_table(aggregate(table, spec.columns), root, "aggregate")
-    return table
+            files = _gather(active, todo, retries, quiet)
+    tables = []
+    for spec, root, tasks in planned:
+        rows = [
+            row(t, files.get(_job_name((t, root))) or read_run(run_dir(root, t["key"])))
+            for t in tasks
+        ]
+        table = to_table(rows)
+        write_table(table, root, "results")
+        write_table(aggregate(table, spec.columns), root, "aggregate")
+        tables.append(table)
+    return tables
 
 
 def _announce(client: Any, quiet: bool, local: bool) -> None:

@@ -118,20 +118,26 @@ def plan(spec: Spec, plugins: PluginManager | None = None) -> list[dict[str, Any
     recorders, steps, analyze, remaining_at), in grid order with the seeds innermost;
     raises SceneError on the first bad point, before anything has run."""
     plugins = plugins or default_manager()
-    base = Scene.load(spec.scene).data
+    try:
+        base = Scene.load(spec.scene, unset=list(spec.unset)).data
+    except SceneError as exc:
+        names = {"--unset": "sweep.unset", "scene": "sweep.scene"}
+        raise SceneError(names.get(exc.field, exc.field), exc.value, exc.reason) from None
+    fixed = [(f"sweep.set.{key}", key, value) for key, value in spec.fixed.items()]
     recorders = _recorders(spec, plugins)
     seen: set[str] = set()
     tasks = []
     for cells, overrides in _points(spec):
         for seed in spec.seeds:
-            scene = _resolved(base, overrides, seed)
+            scene = _resolved(base, fixed + overrides, seed)
             absent = [r for r in recorders if r not in scene.table("observers")]
             tables = {f"observers.{r}": {} for r in absent}
             recorded = scene.with_overrides(**tables) if tables else scene
             try:
                 check_plugins(recorded, plugins, seen)
             except SceneError as exc:
-                raise SceneError(_named(exc.field, overrides), exc.value, exc.reason) from None
+                named = _named(exc.field, fixed + overrides)
+                raise SceneError(named, exc.value, exc.reason) from None
             steps = spec.steps or scene.steps
             if spec.seconds is not None:
                 steps = max(1, round(spec.seconds / scene.dt))

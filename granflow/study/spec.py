@@ -28,6 +28,8 @@ SPEC_KEYS = {
     "record": "true (every recorder, as granflow run), false, or a list of recorders",
     "analyze": "analyse each record; its scalars join the table",
     "remaining_at": "steps at which the particles left are counted",
+    "set": "dotted scene keys -> one value each, set in every run (before the grid)",
+    "unset": "dotted scene keys or tables removed from every run (before the grid)",
     "grid": "dotted scene keys -> lists of values",
     "variants": "NAME -> LABEL -> dotted overrides, one column NAME holding the label",
 }
@@ -49,6 +51,8 @@ class Spec:
     analyze: bool = False
     remaining_at: tuple[int, ...] = ()
     description: str = ""
+    fixed: dict[str, Any] = field(default_factory=dict)  # ``set``: every run's overrides
+    unset: tuple[str, ...] = ()
 
     @property
     def columns(self) -> list[str]:
@@ -127,7 +131,24 @@ def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Sp
         analyze=analyze,
         remaining_at=_steps_list(table.get("remaining_at", [])),
         description=str(table.get("description", "")),
+        fixed=_fixed(table.get("set", {})),
+        unset=_unset(table.get("unset", [])),
     )
+
+
+def _fixed(value: Any) -> dict[str, Any]:
+    require(isinstance(value, dict), "sweep.set", value, "must be a table of dotted keys")
+    for key, item in value.items():
+        field_name = f"sweep.set.{key}"
+        require(key.count(".") >= 1, field_name, item, "must be a dotted scene key")
+        require(key not in RESERVED, field_name, item, RESERVED.get(key, ""))
+    return copy.deepcopy(value)
+
+
+def _unset(value: Any) -> tuple[str, ...]:
+    ok = isinstance(value, list) and all(isinstance(k, str) and k for k in value)
+    require(ok, "sweep.unset", value, "must be a list of dotted scene keys")
+    return tuple(value)
 
 
 def _integer(value: Any) -> bool:
