@@ -11,6 +11,7 @@ INSERTED = "inserted"
 DISCHARGED = "discharged"
 RUN_STARTED = "run_started"
 RUN_ENDED = "run_ended"
+RUN_STOPPED = "run_stopped"  # the run ended before its steps (Simulation.stop)
 
 
 @dataclass(frozen=True)

@@ -81,6 +81,7 @@ class Simulation:
         self._started = False
         self._preflight_checked = False
         self._finished: dict[str, Any] | None = None
+        self.stopped: str | None = None  # why the run ended before its steps (``stop``)
         self._resumed = False
         self._wall_time = 0.0
         self._run_tick: float | None = None
@@ -270,15 +271,24 @@ class Simulation:
         self.emit(events.RUN_STARTED, resumed=self._resumed)
         self._service(sources=not self._resumed)
 
+    def stop(self, reason: str) -> None:
+        """End the run early, after the step now being serviced (an observer that has seen
+        all there is to see, such as a jam); ``run`` then advances no further and the summary
+        gives ``reason`` as ``stopped``."""
+        if self.stopped is None:
+            self.stopped = reason
+            self.emit(events.RUN_STOPPED, reason=reason)
+
     def run(self, steps: int | None = None) -> None:
-        """Advance ``steps`` steps (the scene's count when None)."""
+        """Advance ``steps`` steps (the scene's count when None), or fewer if ``stop`` is
+        called."""
         if self._finished is not None:
             raise RuntimeError("this simulation has finished")
         self.start()
         end = self.step + (self.scene.steps if steps is None else int(steps))
         self._run_tick = time.perf_counter()
         try:
-            while self.step < end:
+            while self.step < end and self.stopped is None:
                 target = min(end, self._next_due())
                 self._advance(target - self.step)
                 self._service()
@@ -409,6 +419,7 @@ class Simulation:
             "event_counts": dict(self.event_counts),
             "next_event_id": self._next_event_id,
             "log_digest": self.log_digest,
+            "stopped": self.stopped,
             "line_tags": list(self._line_segments),
             "rng": self.rng.bit_generator.state,
         }
@@ -425,6 +436,7 @@ class Simulation:
         }
         self._sync_lines()
         self.step = int(meta["step"])
+        self.stopped = meta.get("stopped")
         self.max_overlap = float(meta["max_overlap"])
         self._window_overlap = float(meta["window_overlap"])
         lifecycle = (events.RUN_STARTED, events.RUN_ENDED)  # counted afresh by each segment
@@ -473,7 +485,7 @@ class Simulation:
             "integrator": self.scene.table("integrator")["name"],
             "force_laws": [type(law).__name__ for law in self.force_laws],
             "state_sha256": self.state_sha256(),
-        }
+        } | ({"stopped": self.stopped} if self.stopped else {})
 
     def state_sha256(self) -> str:
         """Hash of the particles in play (ids, positions, velocities) and of the run's log of

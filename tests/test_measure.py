@@ -118,3 +118,28 @@ def test_a_draining_hopper_is_flowing_until_it_empties() -> None:
     assert results["flowing_at_end"] is True
     assert results["jammed_at_s"] is None
     assert sim.time - results["last_discharge_s"] <= 0.5
+
+
+def test_a_jam_ends_the_run_when_asked_and_the_summary_says_why(tmp_path: Path) -> None:
+    overrides = [
+        "hopper.outlet=2.2",
+        "hopper.height=32",
+        "scene.steps=40000",
+        "observers.clogs.quiet=0.3",
+        "observers.clogs.stop_after=1.0",
+    ]
+    record = MemoryRecord(every=1000)
+    sim = granflow.Simulation(
+        granflow.load_scene("small_hopper", overrides), observers=[record], output_dir=tmp_path
+    )
+    sim.run()
+    stopped_at = sim.step
+    sim.run(1000)  # a stopped run advances no further
+    assert sim.step == stopped_at
+    summary = sim.finish()
+    events = list(record.events())
+    stop = next(e for e in events if e["type"] == "run_stopped")
+    last_discharge = max(e["t"] for e in events if e["type"] == "discharged")
+    assert summary["stopped"] == "jammed: no particle has left for 1 s" == stop["reason"]
+    assert sim.step < 40000  # ended early
+    assert 1.0 <= sim.time - last_discharge <= 1.0 + 100 * sim.dt  # checked every 100 steps

@@ -158,6 +158,7 @@ EVENT_SCHEMA: dict[str, Any] = {
                 "clog_started",
                 "clog_ended",
                 "checkpoint",
+                "run_stopped",
                 "run_ended",
             ],
         },

@@ -11,7 +11,7 @@ from granflow.analysis import BOX, AxisColumn, WindowMean
 from granflow.errors import require
 from granflow.events import DISCHARGED
 from granflow.io import atomic_write
-from granflow.params import Param, declare, integer, positive_real, text
+from granflow.params import Param, declare, integer, non_negative_real, positive_real, text
 from granflow.triggers import Periodic
 
 
@@ -90,14 +90,18 @@ class DensityProbe(Observer):
 class ClogDetector(Observer):
     """Logs ``clog_started`` when no particle has left for ``quiet`` seconds while particles
     remain (after the first discharge, so the initial fall is not a clog), and
-    ``clog_ended`` when the flow resumes. Checks every ``every`` steps."""
+    ``clog_ended`` when the flow resumes. With ``stop_after`` > 0 a clog that lasts that
+    long is a jam and ends the run: a jammed hopper has nothing more to show. Checks every
+    ``every`` steps."""
 
     @declare(
         quiet=Param(positive_real, "a clog: no particle has left for this long", "s"),
         every=Param(integer(low=1), "steps between checks"),
+        stop_after=Param(non_negative_real, "end the run once clogged this long (0: never)", "s"),
     )
-    def __init__(self, quiet: float = 0.5, every: int = 100) -> None:
+    def __init__(self, quiet: float = 0.5, every: int = 100, stop_after: float = 0.0) -> None:
         self.quiet = quiet
+        self.stop_after = stop_after
         self.trigger = Periodic(every)
         self.last_discharge: float | None = None
         self.clogged = False
@@ -112,9 +116,13 @@ class ClogDetector(Observer):
             simulation.emit("clog_ended")
 
     def observe(self, simulation: Simulation) -> None:
-        if self.clogged or self.last_discharge is None or simulation.state.n_alive == 0:
+        if self.last_discharge is None or simulation.state.n_alive == 0:
             return
-        if simulation.time - self.last_discharge >= self.quiet:
+        quiet_for = simulation.time - self.last_discharge
+        if self.clogged:
+            if 0 < self.stop_after <= quiet_for:
+                simulation.stop(f"jammed: no particle has left for {self.stop_after:g} s")
+        elif quiet_for >= self.quiet:
             self.clogged = True
             self.clogs += 1
             simulation.emit("clog_started", since=self.last_discharge)
