@@ -143,7 +143,13 @@ def _parser() -> argparse.ArgumentParser:
         "--web", action="store_true", help="serve the web viewer on 127.0.0.1 and print its URL"
     )
 
-    reproduce = sub.add_parser("reproduce", help="run the paper's scenes, check its claims")
+    reproduce = sub.add_parser(
+        "reproduce",
+        help="run the paper's scenes as seed ensembles on Dask, check its claims",
+        description="Every claim's ensemble runs as a study on the sweep engine: both cores "
+        "by default, or a cluster with --scheduler. Finished runs under --runs are never run "
+        "again, so an interrupted reproduce goes on where it stopped.",
+    )
     reproduce.add_argument(
         "--out",
         type=Path,
@@ -153,24 +159,20 @@ def _parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--runs",
         type=Path,
-        help="where each run's own files go (default runs/reproduce, or runs/reproduce-quick)",
+        help="where each ensemble's runs go (default runs/reproduce, or runs/reproduce-quick)",
     )
-    reproduce.add_argument("--jobs", type=int, help="runs at a time (default: the cores)")
+    reproduce.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    reproduce.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
     reproduce.add_argument(
         "--only",
         action="append",
         metavar="LABEL",
-        help="only these runs (fig1, fig3_no_friction, ...)",
-    )
-    reproduce.add_argument(
-        "--reuse",
-        action="store_true",
-        help="analyse complete records of the same scenes without rerunning",
+        help="only these ensembles or studies (fig1, fig3_no_friction, waves, ...)",
     )
     reproduce.add_argument(
         "--quick",
         action="store_true",
-        help="3,000 steps each: checks the pipeline, not the physics",
+        help="3,000 steps and 2 seeds each: checks the pipeline, not the physics",
     )
 
     export = sub.add_parser("export", help="write a scene for another code")
@@ -430,12 +432,14 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .paper import RUNS, run_all, write_report
+    from .paper import labels, run_all, write_report
 
-    known = {spec.label for spec in RUNS}
+    known = labels()
     for label in args.only or []:
         if label not in known:
-            raise SceneError("--only", label, f"unknown run (known: {', '.join(sorted(known))})")
+            raise SceneError("--only", label, f"unknown ensemble (known: {', '.join(known)})")
+    if args.workers is not None and args.workers < 1:
+        raise SceneError("--workers", args.workers, "must be >= 1")
     default_runs = Path("runs/reproduce-quick" if args.quick else "runs/reproduce")
     runs_dir = args.runs if args.runs is not None else default_runs
     out = (
@@ -445,10 +449,10 @@ def _reproduce(args: argparse.Namespace) -> int:
     )
     check_writable_folder(out)
     check_writable_folder(runs_dir, "--runs")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # pre-flight notes of the coarse-dt runs
-        runs = run_all(runs_dir, quick=args.quick, jobs=args.jobs, only=args.only, reuse=args.reuse)
-    for path in write_report(runs, out, quick=args.quick):
+    done = run_all(
+        runs_dir, quick=args.quick, only=args.only, workers=args.workers, scheduler=args.scheduler
+    )
+    for path in write_report(done, out, quick=args.quick):
         print(f"wrote {path}")
     return 0
 

@@ -1,156 +1,529 @@
-"""The paper's claims, each checked against the runs: a table (``results.md``), the numbers
-(``results.json``) and the comparison figures."""
+"""The paper's claims, each checked against an ensemble of runs: a table with a verdict per
+claim (``results.md``), the numbers (``results.json``, its ``claims`` section) and the
+comparison figures.
+
+Every number is a mean over the ensemble's seeds with its seed standard error (std with
+ddof = 1 over sqrt n), stated with the seeds and the duration; where a run has its own error
+(a fit's), its mean over the seeds is kept beside it. A verdict compares within two
+combined standard errors.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..io import write_json
 from ..record.jsonable import jsonable
-from .runs import RunResult
+from .runs import JAM_AFTER, Reproduction, RunResult
 
 PAPER_SLOPE = (-2.7, 0.2)  # Fig. 3: the probe spectrum's slope
 PAPER_FIG4_REMAINING = 314  # Fig. 4: particles left at theta = 150 degrees
+AGREE_SIGMAS = 2.0  # two numbers agree when they differ by less than this many errors
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A mean over seeds, its seed standard error (None below two values) and n."""
+
+    mean: float | None
+    sem: float | None
+    n: int
+
+    @classmethod
+    def of(cls, values: list[Any]) -> Estimate:
+        """The estimate from the finite numbers among ``values`` (bools count as 0/1)."""
+        a = np.array([float(v) for v in values if _number(v)], float)
+        if not len(a):
+            return cls(None, None, 0)
+        sem = float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else None
+        return cls(float(a.mean()), sem, len(a))
+
+    def text(self, digits: int = 3) -> str:
+        """``mean ± sem`` (``mean`` alone from one value, ``n/a`` from none)."""
+        if self.mean is None:
+            return "n/a"
+        if self.sem is None:
+            return f"{self.mean:.{digits}g}"
+        return f"{self.mean:.{digits}g} ± {self.sem:.2g}"
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and math.isfinite(float(value))
+
+
+def _agree(a: Estimate, b: Estimate | tuple[float, float]) -> bool | None:
+    """Whether two estimates differ by less than ``AGREE_SIGMAS`` combined errors (None when
+    either lacks an error)."""
+    mean_b, err_b = (b.mean, b.sem) if isinstance(b, Estimate) else b
+    if a.mean is None or a.sem is None or mean_b is None or err_b is None:
+        return None
+    return abs(a.mean - mean_b) < AGREE_SIGMAS * math.hypot(a.sem, err_b)
+
+
+def _seeds(result: RunResult, runs: list[dict[str, Any]] | None = None) -> str:
+    chosen = result.ok if runs is None else runs
+    return f"{len(chosen)} seeds ({', '.join(str(r['seed']) for r in chosen)})"
+
+
+def _seconds(result: RunResult) -> float:
+    """Simulated seconds of each run (the longest of the ensemble's runs)."""
+    times = [r["summary"].get("simulated_time") for r in result.ok]
+    return float(max((t for t in times if _number(t)), default=0.0))
+
+
+def _relative_variance(result: RunResult, runs: list[dict[str, Any]] | None = None) -> Estimate:
+    pairs = zip(
+        result.values("analysis", "density_probe_var", runs),
+        result.values("analysis", "density_probe_mean", runs),
+        strict=True,
+    )
+    return Estimate.of([v / m for v, m in pairs if _number(v) and _number(m) and m > 0])
+
+
+def jammed(result: RunResult) -> list[dict[str, Any]]:
+    """The runs of an ensemble that ended jammed (no discharge for ``JAM_AFTER`` s)."""
+    return [
+        r
+        for r in result.ok
+        if r["summary"].get("stopped") or r["analysis"].get("jammed_at_s") is not None
+    ]
+
+
+def flowing(result: RunResult) -> list[dict[str, Any]]:
+    """The runs of an ensemble that did not jam."""
+    stuck = {r["key"] for r in jammed(result)}
+    return [r for r in result.ok if r["key"] not in stuck]
+
+
+# -- the numbers --------------------------------------------------------------------------
+def fig1_numbers(result: RunResult) -> dict[str, Any]:
+    """Fig. 1: the discharge rate and the particles left over the ensemble."""
+    rate = Estimate.of(result.values("analysis", "discharge_rate"))
+    steps = max((r["summary"]["steps"] for r in result.ok), default=0)
+    return {
+        "seeds": [r["seed"] for r in result.ok],
+        "duration_s": _seconds(result),
+        "steps": steps,
+        "discharge_rate": rate.mean,
+        "discharge_rate_sem": rate.sem,
+        "discharge_rate_fit_err": Estimate.of(result.values("analysis", "discharge_rate_err")).mean,
+        "left_at_100k": Estimate.of(result.values("summary", "particles_remaining_at_100000")).mean,
+        "left_at_100k_sem": Estimate.of(
+            result.values("summary", "particles_remaining_at_100000")
+        ).sem,
+        "left_at_140k": Estimate.of(result.values("summary", "particles_remaining")).mean,
+        "left_at_140k_sem": Estimate.of(result.values("summary", "particles_remaining")).sem,
+        "flowing_at_140k": sum(bool(v) for v in result.values("analysis", "flowing_at_end")),
+        "runs": len(result.ok),
+    }
+
+
+def spectrum_numbers(result: RunResult) -> dict[str, Any]:
+    """Fig. 3: the low-band slope over the seeds that did not jam and whose band was wide
+    enough; its error from the seed scatter and the band edges in quadrature (each part
+    kept); the high band's slope beside the null model's."""
+    runs = flowing(result)
+    measured = [r for r in runs if r["analysis"].get("spectrum_slope") is not None]
+    low = Estimate.of(result.values("analysis", "spectrum_slope", measured))
+    band_err = Estimate.of(result.values("analysis", "spectrum_slope_band_err", measured)).mean
+    fit_err = Estimate.of(result.values("analysis", "spectrum_slope_err", measured)).mean
+    parts = [e for e in (low.sem, band_err) if e is not None]
+    bands = [r["analysis"].get("spectrum_band_hz") for r in measured]
+    highs = [r["analysis"].get("high_band_hz") for r in runs if r["analysis"].get("high_band_hz")]
+    high = Estimate.of(result.values("analysis", "high_band_slope", runs))
+    null_high = Estimate.of(result.values("analysis", "null_high_band_slope", runs))
+    ratio = Estimate.of(result.values("analysis", "null_variance_ratio", runs))
+    duration = Estimate.of(result.values("analysis", "spectrum_duration_s", runs)).mean
+    notes = {r["analysis"].get("spectrum_note") for r in runs} - {None}
+    return {
+        "seeds": [r["seed"] for r in runs],
+        "jammed_seeds": [r["seed"] for r in jammed(result)],
+        "run_s": _seconds(result),
+        "duration_s": duration,
+        "measurable_seeds": [r["seed"] for r in measured],
+        "low_band_hz": np.median(bands, axis=0).tolist() if bands else None,
+        "low_band_bins": int(np.median(result.values("analysis", "spectrum_band_bins", measured)))
+        if measured
+        else None,
+        "low_band_decades": Estimate.of(
+            result.values("analysis", "spectrum_band_decades", measured)
+        ).mean,
+        "low_band_slope": low.mean,
+        "low_band_slope_err": math.hypot(*parts) if parts and low.mean is not None else None,
+        "low_band_slope_seed_sem": low.sem,
+        "low_band_slope_band_err": band_err,
+        "low_band_slope_fit_err": fit_err,
+        "low_band_note": None if measured else "; ".join(sorted(notes)) or "no steady series",
+        "high_band_hz": np.median(highs, axis=0).tolist() if highs else None,
+        "high_band_slope": high.mean,
+        "high_band_slope_err": high.sem,
+        "null_high_band_slope": null_high.mean,
+        "null_high_band_slope_err": null_high.sem,
+        "null_variance_ratio": ratio.mean,
+        "null_variance_ratio_sem": ratio.sem,
+    }
+
+
+def _study_rows(folder: Path) -> list[dict[str, Any]]:
+    from ..study.beverloo import ok_rows
+
+    return ok_rows(folder)[0]
+
+
+def waves_numbers(folder: Path) -> dict[str, Any]:
+    """The k-omega split against the opening angle: per angle, the share of power moving
+    up and the up and down speeds, each over the seeds."""
+    out: dict[str, Any] = {}
+    rows = _study_rows(folder)
+    for theta in sorted({r["theta"] for r in rows}, key=float):
+        members = [r for r in rows if r["theta"] == theta]
+        entry: dict[str, Any] = {
+            "seeds": sorted(r["seed"] for r in members),
+            "duration_s": max(float(r.get("simulated_time") or 0.0) for r in members),
+        }
+        for name, key in (
+            ("up_fraction", "wave_up_fraction"),
+            ("up_speed", "wave_up_speed"),
+            ("down_speed", "wave_down_speed"),
+            ("flow_speed", "axis_flow_speed"),
+        ):
+            est = Estimate.of([r.get(key) for r in members])
+            entry[name], entry[f"{name}_sem"] = est.mean, est.sem
+        out[str(theta)] = entry
+    return out
+
+
+def beverloo_numbers(folder: Path) -> dict[str, Any]:
+    """The Beverloo fits of the outlet study (exponent fixed at 3/2, and free)."""
+    from ..study.beverloo import write_fits
+
+    path = write_fits(folder, "beverloo")
+    if path is None:
+        return {"note": "no outlet grid with discharge rates"}
+    import json
+
+    fit = json.loads(path.read_text())[0]
+    if not fit["outlet"]:
+        return {"note": "no run gave a discharge rate"}
+    fixed, free = fit.get("fixed", {}), fit.get("free", {})
+    seeds = sorted({r["seed"] for r in _study_rows(folder)})
+    return {
+        "seeds": seeds,
+        "outlets": fit["outlet"],
+        "C": fixed.get("C"),
+        "C_err": fixed.get("C_err"),
+        "k": fixed.get("k"),
+        "k_err": fixed.get("k_err"),
+        "chi2_per_dof": fixed.get("chi2_per_dof"),
+        "exponent_free": free.get("beta"),
+        "exponent_free_err": free.get("beta_err"),
+    }
+
+
+def claim_numbers(done: Reproduction) -> dict[str, Any]:
+    """The ``claims`` section of ``results.json``."""
+    out: dict[str, Any] = {}
+    if "fig1" in done.ensembles:
+        out["fig1"] = fig1_numbers(done.ensembles["fig1"])
+    if "fig3" in done.ensembles:
+        out["spectrum"] = spectrum_numbers(done.ensembles["fig3"])
+    if "waves" in done.studies:
+        out["waves"] = waves_numbers(done.studies["waves"])
+    if "beverloo" in done.studies:
+        out["beverloo"] = beverloo_numbers(done.studies["beverloo"])
+    return out
+
+
+# -- the table ----------------------------------------------------------------------------
+def _verdict(ok: bool | None, yes: str = "reproduced", no: str = "not reproduced") -> str:
+    return "not decidable" if ok is None else (yes if ok else no)
 
 
 def _fmt(value: Any, digits: int = 3) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "n/a"
-    if isinstance(value, float):
-        return f"{value:.{digits}g}"
-    return str(value)
+    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
 
 
-def _slope(r: dict[str, Any]) -> str:
-    if r.get("spectrum_slope") is None:
-        return f"no honest band ({r.get('spectrum_note', 'too short')})"
-    band = r["spectrum_band_hz"]
-    return (
-        f"{r['spectrum_slope']:.2f} ± {r['spectrum_slope_err']:.2f} on "
-        f"[{band[0]:.2g}, {band[1]:.2g}] Hz"
-    )
+def _pm(mean: Any, err: Any, digits: int = 3) -> str:
+    return _fmt(mean, digits) + ("" if err is None else f" ± {_fmt(err, 2)}")
 
 
-def _relative_variance(r: dict[str, Any]) -> float | None:
-    mean, var = r.get("density_probe_mean"), r.get("density_probe_var")
-    return var / mean if mean else None
-
-
-def claims(runs: dict[str, RunResult]) -> list[dict[str, str]]:
-    """One row per claim of the paper: the claim, what granflow measured, how to redo it."""
+def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
+    """One row per claim of the paper: the claim, what the ensemble measured, the verdict,
+    how to redo it, and its figure."""
+    runs = done.ensembles
     rows: list[dict[str, str]] = []
 
-    def add(claim: str, measured: str, labels: list[str], figure: str) -> None:
-        present = [label for label in labels if label in runs]
-        if present:
-            commands = "; ".join(f"`{runs[label].spec.command()}`" for label in present)
-            rows.append({"claim": claim, "measured": measured, "runs": commands, "figure": figure})
+    def add(claim: str, measured: str, verdict: str, labels: list[str], figure: str) -> None:
+        present = [label for label in labels if label in runs or label in done.studies]
+        commands = [
+            f"`{runs[x].ensemble.command()}`" if x in runs else f"`granflow sweep {x}`"
+            for x in present
+        ]
+        rows.append(
+            {
+                "claim": claim,
+                "measured": measured,
+                "verdict": verdict,
+                "runs": "; ".join(commands),
+                "figure": figure,
+            }
+        )
 
-    if "fig1" in runs or "fig2" in runs:
-        parts = []
-        for label in ("fig1", "fig2"):
-            if label in runs:
-                r = runs[label].results
-                parts.append(
-                    f"{label}: density fluctuations travel at {_fmt(r.get('wave_speed'))} d0/s "
-                    f"(> 0: upwards) where the material on the axis moves at "
-                    f"{_fmt(r.get('axis_flow_speed'))} d0/s; probe variance/mean "
-                    f"{_fmt(_relative_variance(r))}"
-                )
+    if "fig1" in numbers:
+        n = numbers["fig1"]
         add(
-            "1. Density waves: low-density holes near the outlet travel upwards (Figs. 1, 2)",
-            "; ".join(parts),
-            ["fig1", "fig2"],
-            "fig2_space_time_density.png",
+            "Fig. 1: about 1500 particles still flow out at 140,000 steps (D = 8 d0)",
+            f"{n['runs']} seeds, {n['duration_s']:.0f} s each: {n['flowing_at_140k']} of "
+            f"{n['runs']} still flowing at {n['steps']} steps; left "
+            f"{_pm(n['left_at_100k'], n['left_at_100k_sem'])} at 100,000 and "
+            f"{_pm(n['left_at_140k'], n['left_at_140k_sem'])} at {n['steps']}; discharge rate "
+            f"{_pm(n['discharge_rate'], n['discharge_rate_sem'])} /s (each fit ± "
+            f"{_fmt(n['discharge_rate_fit_err'], 2)})",
+            _verdict(n["flowing_at_140k"] * 2 > n["runs"] if n["runs"] else None),
+            ["fig1"],
+            "fig1_snapshots.png",
         )
-    if "fig3" in runs:
-        r = runs["fig3"].results
-        add(
-            "2. 1/f^alpha spectrum 6 d0 above the outlet with refill, slope "
-            f"{PAPER_SLOPE[0]} ± {PAPER_SLOPE[1]} (Fig. 3)",
-            f"{_slope(r)}; one line through all bins (the paper's way): "
-            f"{_fmt(r.get('spectrum_slope_all_bins'))}",
-            ["fig3"],
-            "fig3_spectrum.png",
-        )
-    if "fig3" in runs and "fig3_no_friction" in runs:
-        a, b = runs["fig3"].results, runs["fig3_no_friction"].results
-        add(
-            "3. Without static friction (mu = 0, gamma_s << gamma) the outflow is homogeneous",
-            f"probe variance/mean {_fmt(_relative_variance(b))} without friction against "
-            f"{_fmt(_relative_variance(a))} with; spectrum {_slope(b)}",
-            ["fig3", "fig3_no_friction"],
-            "spectra_compare.png",
-        )
-    if "fig3_smooth_walls" in runs or "fig3_frictionless_walls" in runs:
-        parts = []
-        for label, name in (
-            ("fig3_smooth_walls", "smooth walls"),
-            ("fig3_frictionless_walls", "frictionless walls"),
-        ):
-            if label in runs:
-                r = runs[label].results
-                parts.append(
-                    f"{name}: variance/mean {_fmt(_relative_variance(r))}, spectrum {_slope(r)}"
-                )
-        add(
-            "4. Smooth walls, or no wall friction: no waves, a differently shaped spectrum",
-            "; ".join(parts),
-            ["fig3_smooth_walls", "fig3_frictionless_walls"],
-            "spectra_compare.png",
-        )
+    waves_claim(done, numbers, add)
+    if "spectrum" in numbers:
+        spectrum_claim(numbers["spectrum"], add)
+    friction_claims(done, add)
     if "fig4" in runs:
-        r, s = runs["fig4"].results, runs["fig4"].summary
+        r = runs["fig4"]
+        left = Estimate.of(r.values("summary", "particles_remaining"))
+        stagnant = Estimate.of(r.values("analysis", "stagnant_particles"))
         add(
-            f"5. theta = 150 deg: stagnant zones; {PAPER_FIG4_REMAINING} particles remain (Fig. 4)",
-            f"{s['particles_remaining']} remain after {s['steps']} steps, "
-            f"{r['stagnant_particles']} of them stagnant over the last "
-            f"{_fmt(r['stagnant_window_s'])} s",
+            f"Fig. 4: θ = 150°, stagnant zones; {PAPER_FIG4_REMAINING} particles remain",
+            f"{_seeds(r)}, {_seconds(r):.0f} s: {left.text()} remain, {stagnant.text()} of "
+            "them stagnant over the last 2 s",
+            _verdict(_agree(left, (PAPER_FIG4_REMAINING, 0.0)), "consistent", "differs"),
             ["fig4"],
             "fig4_stagnant.png",
         )
-    dts = [label for label in ("fig3_dt1e-4", "fig3", "fig3_dt4e-4") if label in runs]
-    if len(dts) > 1:
-        parts = [
-            f"dt = {runs[label].summary['dt']:g}: {_slope(runs[label].results)}" for label in dts
-        ]
+    dt_claim(done, add)
+    if numbers.get("beverloo", {}).get("C") is not None:
+        b = numbers["beverloo"]
         add(
-            "6. The spectrum does not change for dt < 5e-4 s (velocity Verlet here)",
-            "; ".join(parts),
-            dts,
-            "dt_spectra.png",
+            "Outflow (beyond the paper): the 2D Beverloo law W = C ρ √g (D − k)^{3/2}",
+            f"outlets {b['outlets'][0]:g}–{b['outlets'][-1]:g} d0, {len(b['seeds'])} seeds "
+            f"each: C = {_pm(b['C'], b['C_err'])}, k = {_pm(b['k'], b['k_err'])} d0, "
+            f"χ²/dof = {_fmt(b['chi2_per_dof'])}; exponent free: "
+            f"{_pm(b['exponent_free'], b['exponent_free_err'])}",
+            _verdict(_agree(Estimate(b["exponent_free"], b["exponent_free_err"], 2), (1.5, 0.0))),
+            ["beverloo"],
+            "beverloo.png",
+        )
+    if "fig3" in runs:
+        r = runs["fig3"]
+        stuck = jammed(r)
+        dts = [runs[x] for x in ("fig3_dt1e-4", "fig3_dt4e-4") if x in runs]
+        more = sum(len(jammed(x)) for x in dts), sum(len(x.ok) for x in dts)
+        add(
+            "Too small an outlet stops the flow by arching (D = 8 d0 with refill)",
+            f"{len(stuck)} of {len(r.ok)} runs of {_seconds(r):.0f} s jammed (seeds "
+            f"{', '.join(str(x['seed']) for x in stuck) or 'none'}; a jam: no discharge for "
+            f"{JAM_AFTER:g} s, after "
+            f"{', '.join(_fmt(x['analysis'].get('jammed_at_s')) + ' s' for x in stuck) or '-'})"
+            + (f"; {more[0]} of {more[1]} runs of 60 s at dt = 1e-4 and 4e-4" if dts else ""),
+            "observed" if stuck else "not observed",
+            ["fig3"],
+            "fig3_probe_density.png",
         )
     return rows
 
 
-def write_report(runs: dict[str, RunResult], out_dir: Path, quick: bool = False) -> list[Path]:
+def waves_claim(done: Reproduction, numbers: dict[str, Any], add: Any) -> None:
+    """Claim 1: holes travel upwards (the k-omega split and the correlation lag)."""
+    runs = done.ensembles
+    parts = []
+    for label in ("fig1", "fig2"):
+        if label in runs:
+            r = runs[label]
+            up = Estimate.of(r.values("analysis", "wave_up_fraction"))
+            parts.append(
+                f"{label} ({_seeds(r)}, {_seconds(r):.0f} s): share of k-ω power moving up "
+                f"{up.text(2)}, up {Estimate.of(r.values('analysis', 'wave_up_speed')).text(2)} "
+                f"and down {Estimate.of(r.values('analysis', 'wave_down_speed')).text(2)} d0/s; "
+                "the correlation lag gives "
+                f"{Estimate.of(r.values('analysis', 'wave_speed')).text(2)} d0/s where the "
+                f"material moves at {Estimate.of(r.values('analysis', 'axis_flow_speed')).text(2)}"
+            )
+    waves = numbers.get("waves", {})
+    if waves:
+        shares = ", ".join(
+            f"{theta}°: {_pm(w['up_fraction'], w['up_fraction_sem'], 2)}"
+            for theta, w in waves.items()
+        )
+        first = next(iter(waves.values()))
+        parts.append(
+            f"the share moving up against θ ({len(first['seeds'])} seeds, "
+            f"{first['duration_s']:.0f} s each): {shares}"
+        )
+    if not parts:
+        return
+    ups = [w["up_fraction"] for w in waves.values() if _number(w.get("up_fraction"))]
+    fig1_up = (
+        Estimate.of(runs["fig1"].values("analysis", "wave_up_fraction")) if "fig1" in runs else None
+    )
+    mostly_up = fig1_up is not None and fig1_up.mean is not None and fig1_up.mean > 0.5
+    verdict = (
+        "reproduced"
+        if mostly_up
+        else "not reproduced: most power moves down with the flow"
+        + ("; the up share grows with θ" if len(ups) > 1 and ups[-1] > ups[0] else "")
+    )
+    add(
+        "Figs. 1, 2: low-density holes near the outlet travel upwards",
+        "; ".join(parts),
+        verdict,
+        ["fig1", "fig2", "waves"],
+        "fig2_space_time_density.png",
+    )
+
+
+def spectrum_claim(n: dict[str, Any], add: Any) -> None:
+    """Claim 2: the probe's spectrum falls as 1/f^2.7."""
+    low = (
+        f"low band {_pm(n['low_band_slope'], n['low_band_slope_err'])} (seed error "
+        f"{_fmt(n['low_band_slope_seed_sem'], 2)}, band edges "
+        f"{_fmt(n['low_band_slope_band_err'], 2)}, "
+        f"each fit {_fmt(n['low_band_slope_fit_err'], 2)}) on "
+        f"[{n['low_band_hz'][0]:.3g}, {n['low_band_hz'][1]:.3g}] Hz ({n['low_band_bins']} bins, "
+        f"{n['low_band_decades']:.2f} decades) in {len(n['measurable_seeds'])} seeds"
+        if n["low_band_slope"] is not None
+        else f"low band: not measurable at this duration ({n['low_band_note']})"
+    )
+    high = (
+        f"above the transit frequency [{n['high_band_hz'][0]:.3g}, {n['high_band_hz'][1]:.3g}] "
+        f"Hz the data fall as {_pm(n['high_band_slope'], n['high_band_slope_err'])} and the "
+        f"null model as {_pm(n['null_high_band_slope'], n['null_high_band_slope_err'])}; null "
+        f"variance / data's {_pm(n['null_variance_ratio'], n['null_variance_ratio_sem'])}"
+        if n["high_band_hz"]
+        else "no band above the transit frequency"
+    )
+    ok = _agree(Estimate(n["low_band_slope"], n["low_band_slope_err"], 2), PAPER_SLOPE)
+    add(
+        f"Fig. 3: 1/f^α spectrum 6 d0 above the outlet with refill, slope {PAPER_SLOPE[0]} ± "
+        f"{PAPER_SLOPE[1]}",
+        f"{len(n['seeds'])} flowing seeds of {n['run_s']:.0f} s ({_fmt(n['duration_s'])} s of "
+        f"steady series each; jammed: {n['jammed_seeds'] or 'none'}): {low}; {high}",
+        "not measurable" if n["low_band_slope"] is None else _verdict(ok, "consistent", "differs"),
+        ["fig3"],
+        "fig3_spectrum.png",
+    )
+
+
+def friction_claims(done: Reproduction, add: Any) -> None:
+    """Claims 3 and 4: without static friction, or with smooth or frictionless walls, the
+    density is homogeneous (less relative variance) and the spectrum differs."""
+    runs = done.ensembles
+    if "fig3" not in runs:
+        return
+    base = runs["fig3"]
+    base_var = _relative_variance(base, flowing(base))
+    base_high = Estimate.of(base.values("analysis", "high_band_slope", flowing(base)))
+    for labels, claim in (
+        (
+            ["fig3_no_friction"],
+            "No static friction (μ = 0, γs ≪ γ): the outflow's density is homogeneous",
+        ),
+        (
+            ["fig3_smooth_walls", "fig3_frictionless_walls"],
+            "Smooth walls, or no wall friction: no density waves, a different spectrum",
+        ),
+    ):
+        present = [x for x in labels if x in runs]
+        if not present:
+            continue
+        parts, lower = [], []
+        for label in present:
+            r = runs[label]
+            var = _relative_variance(r, flowing(r))
+            high = Estimate.of(r.values("analysis", "high_band_slope", flowing(r)))
+            parts.append(
+                f"{label} ({_seeds(r, flowing(r))}, {_seconds(r):.0f} s): probe variance/mean "
+                f"{var.text()}, high-band slope {high.text()}"
+            )
+            if var.mean is not None and base_var.mean is not None and var.sem and base_var.sem:
+                lower.append(
+                    base_var.mean - var.mean > AGREE_SIGMAS * math.hypot(var.sem, base_var.sem)
+                )
+        parts.append(
+            f"with friction (fig3, {_seeds(base, flowing(base))}): {base_var.text()}, "
+            f"high-band slope {base_high.text()}"
+        )
+        verdict = _verdict(all(lower) if lower else None)
+        add(claim, "; ".join(parts), verdict, present + ["fig3"], "spectra_compare.png")
+
+
+def dt_claim(done: Reproduction, add: Any) -> None:
+    """Claim 6: the spectrum does not change with dt below 5e-4 s."""
+    runs = done.ensembles
+    present = [x for x in ("fig3_dt1e-4", "fig3", "fig3_dt4e-4") if x in runs]
+    if len(present) < 2:
+        return
+    parts, highs = [], []
+    for label in present:
+        r = runs[label]
+        high = Estimate.of(r.values("analysis", "high_band_slope", flowing(r)))
+        highs.append(high)
+        dt = r.ok[0]["summary"]["dt"] if r.ok else None
+        parts.append(
+            f"dt = {_fmt(dt)} ({_seeds(r, flowing(r))}, {_seconds(r):.0f} s): high-band slope "
+            f"{high.text()}, variance/mean {_relative_variance(r, flowing(r)).text()}"
+        )
+    same = [_agree(h, highs[0]) for h in highs[1:]]
+    verdict = _verdict(None if None in same else all(same), "consistent", "differs")
+    add(
+        "The spectrum does not change for dt < 5·10⁻⁴ s (velocity Verlet here)",
+        "; ".join(parts),
+        verdict,
+        present,
+        "dt_spectra.png",
+    )
+
+
+def write_report(done: Reproduction, out_dir: Path, quick: bool = False) -> list[Path]:
     """``results.md``, ``results.json`` and the comparison figures in ``out_dir``; both
     files say which mode (full or quick) produced them."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    rows = claims(runs)
+    numbers = claim_numbers(done)
+    rows = claims(done, numbers)
     mode = "quick" if quick else "full"
     lines = [
         f"Mode: **{mode}**"
-        + (" (3,000 steps a run: checks the pipeline, not the physics)" if quick else ""),
+        + (" (3,000 steps a run, 2 seeds: checks the pipeline, not the physics)" if quick else ""),
         "",
-        "| claim | granflow measured | runs | figure |",
-        "| --- | --- | --- | --- |",
+        "| claim | granflow measured (mean ± seed standard error) | verdict | runs | figure |",
+        "| --- | --- | --- | --- | --- |",
     ]
     lines += [
-        f"| {r['claim']} | {r['measured']} | {r['runs']} | ![]({r['figure']}) |" for r in rows
+        f"| {r['claim']} | {r['measured']} | {r['verdict']} | {r['runs']} | ![]({r['figure']}) |"
+        for r in rows
     ]
     table = out_dir / "results.md"
     table.write_text("\n".join(lines) + "\n")
-    numbers = {"mode": mode} | {
-        label: {"summary": run.summary, "analysis": run.results} for label, run in runs.items()
-    }
-    write_json(out_dir / "results.json", jsonable(numbers))
+    content: dict[str, Any] = {"mode": mode, "claims": numbers}
+    for label, result in done.ensembles.items():
+        content[label] = {
+            "summary": result.ok[0]["summary"] if result.ok else {},
+            "analysis": result.results,
+            "seeds": [
+                {"seed": r["seed"], "summary": r.get("summary"), "analysis": r.get("analysis")}
+                for r in result.runs
+            ],
+        }
+    write_json(out_dir / "results.json", jsonable(content))
     written = [table, out_dir / "results.json"]
     try:
         from ..plotting.paper import comparison_figures
     except ImportError:
         return written
-    return written + comparison_figures(runs, out_dir)
+    return written + comparison_figures(done, out_dir, numbers)

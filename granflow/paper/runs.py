@@ -1,153 +1,231 @@
-"""The paper's scenes as runs: each recorded to MCAP and analysed from its record alone."""
+"""The paper's scenes as ensembles: each claim's runs over several seeds, run as studies on
+the sweep engine (both cores by default, or a cluster), each run recorded to MCAP and
+analysed from its record alone."""
 
 from __future__ import annotations
 
-import copy
+import dataclasses
 import json
-import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..analysis.report import Analysis, analyze
-from ..analysis.report import write as write_analysis
-from ..io import write_json
-from ..plugins import default_manager
-from ..record.reader import read_record
-from ..scene import Scene
-from ..simulation import Simulation
+from ..study.runner import ARRAYS, read_run, run_dir
+from ..study.spec import Spec, load_spec
+
+JAM_AFTER = 10.0  # s without a discharge that ends a run as jammed (refill cannot clear it)
+QUICK_STEPS = 3000  # a quick reproduce: checks the pipeline, not the physics
+QUICK_SEEDS = 2
 
 
 @dataclass(frozen=True)
-class RunSpec:
-    """One run: a built-in scene, overrides, tables to delete, and a step count."""
+class Ensemble:
+    """One claim's runs: a built-in scene with overrides (``set``) and removed tables
+    (``unset``), over ``seeds``, for ``seconds`` of simulated time (the scene's own steps
+    when None). Every run carries the paper's density probe and the clog detector."""
 
     label: str
     scene: str
-    overrides: tuple[str, ...] = ()
-    remove: tuple[str, ...] = ()
-    steps: int | None = None
+    seeds: tuple[int, ...] = (1, 2, 3, 4)
+    set: dict[str, Any] = field(default_factory=dict)
+    unset: tuple[str, ...] = ()
+    seconds: float | None = None
+    remaining_at: tuple[int, ...] = ()
+    frames_every: int = 500  # MCAP particle frames: the analysis needs a few per second
     notes: str = ""
 
-    def build(self, quick: bool) -> Scene:
-        """The scene of this run (``quick``: 3,000 steps)."""
-        base = Scene.load(self.scene, list(self.overrides), list(self.remove))
-        data = copy.deepcopy(base.data)
-        data["scene"]["name"] = self.label
-        steps = 3000 if quick else self.steps
-        if steps is not None:
-            data["scene"]["steps"] = steps
-        data.setdefault("observers", {})
-        if quick:
-            data["observers"].pop("snapshots", None)  # its steps lie beyond a quick run
-        data["observers"]["density"] = {"top": 60.0}
-        data["observers"]["clogs"] = {}
-        data["observers"]["mcap"] = {"frames_every": 500, "checkpoint_every": 50_000}
-        return Scene(data)
+    def spec(self, quick: bool = False) -> Spec:
+        """The study that runs this ensemble (``quick``: 3,000 steps and two seeds)."""
+        observers = {
+            "observers.density": {"top": 60.0},
+            "observers.clogs": {"stop_after": JAM_AFTER},
+            "observers.mcap": {"frames_every": self.frames_every, "checkpoint_every": 50_000},
+        }
+        quick_unset = ("observers.snapshots",) if quick else ()  # its steps lie beyond
+        return Spec(
+            name=self.label,
+            scene=self.scene,
+            seeds=self.seeds[:QUICK_SEEDS] if quick else self.seeds,
+            steps=QUICK_STEPS if quick else None,
+            seconds=None if quick else self.seconds,
+            record=("mcap",),
+            analyze=True,
+            remaining_at=() if quick else self.remaining_at,
+            description=self.notes,
+            fixed={**self.set, **observers},
+            unset=self.unset + quick_unset,
+        )
 
     def command(self) -> str:
-        """The ``granflow run`` command that gives the same run (without the observers)."""
+        """The ``granflow run`` command of one of its runs (without the observers)."""
         parts = ["granflow run", self.scene]
-        parts += [f"--set {o}" for o in self.overrides]
-        parts += [f"--unset {r}" for r in self.remove]
-        if self.steps:
-            parts.append(f"--steps {self.steps}")
+        parts += [f"--set {k}={json.dumps(v)}" for k, v in self.set.items()]
+        parts += [f"--unset {key}" for key in self.unset]
+        if self.seconds is not None:
+            parts.append(f"--steps {self.steps_at(2e-4)}")
+        parts.append(f"--seed N (N = {', '.join(map(str, self.seeds))})")
         return " ".join(parts)
 
+    def steps_at(self, dt: float) -> int:
+        """Steps of a run of ``seconds`` at the scene's dt."""
+        dt = float(self.set.get("scene.dt", dt))
+        return max(1, round((self.seconds or 0.0) / dt))
 
-LONG = 300_000  # 60 s of flow at dt = 2e-4: spectra need segments of several seconds
-RUNS = [
-    RunSpec("fig1", "fig1"),
-    RunSpec("fig2", "fig2"),
-    RunSpec("fig3", "fig3", steps=LONG),
-    RunSpec(
+
+SPECTRUM_SECONDS = 340.0  # a steady probe series of about 335 s: one decade below transit
+VARIANT_SECONDS = 60.0
+ENSEMBLES = [
+    Ensemble("fig1", "fig1", seeds=tuple(range(1, 9)), remaining_at=(100_000,)),
+    Ensemble("fig2", "fig2"),
+    Ensemble(
+        "fig3",
+        "fig3",
+        seeds=(1, 2, 3, 4, 5, 6),  # some jam: seed 1 after 16 s
+        seconds=SPECTRUM_SECONDS,
+        frames_every=5000,
+        notes="refilled; long enough for one decade of spectrum below the transit frequency",
+    ),
+    Ensemble(
         "fig3_no_friction",
         "fig3",
-        ("forces.viscous_shear.gamma_s=10.0",),
-        ("forces.cundall",),
-        LONG,
-        "no static friction, gamma_s = 10 << gamma = 500",
+        set={"forces.viscous_shear.gamma_s": 10.0},
+        unset=("forces.cundall",),
+        seconds=VARIANT_SECONDS,
+        notes="no static friction, gamma_s = 10 << gamma = 500",
     ),
-    RunSpec(
+    Ensemble(
         "fig3_smooth_walls",
         "fig3",
-        ("walls.diameters=[0.6]",),
-        (),
-        LONG,
-        "one wall-disc diameter: smooth walls",
+        set={"walls.diameters": [0.6]},
+        seconds=VARIANT_SECONDS,
+        notes="one wall-disc diameter: smooth walls",
     ),
-    RunSpec(
+    Ensemble(
         "fig3_frictionless_walls",
         "fig3",
-        ("walls.friction=false",),
-        (),
-        LONG,
-        "no tangential force against the walls",
+        set={"walls.friction": False},
+        seconds=VARIANT_SECONDS,
+        notes="no tangential force against the walls",
     ),
-    RunSpec("fig3_dt1e-4", "fig3", ("scene.dt=1e-4",), (), 2 * LONG, "dt = 1e-4"),
-    RunSpec("fig3_dt4e-4", "fig3", ("scene.dt=4e-4",), (), LONG // 2, "dt = 4e-4"),
-    RunSpec("fig4", "fig4"),
+    Ensemble(
+        "fig3_dt1e-4", "fig3", set={"scene.dt": 1e-4}, seconds=VARIANT_SECONDS, notes="dt = 1e-4"
+    ),
+    Ensemble(
+        "fig3_dt4e-4", "fig3", set={"scene.dt": 4e-4}, seconds=VARIANT_SECONDS, notes="dt = 4e-4"
+    ),
+    Ensemble("fig4", "fig4"),
 ]
+STUDIES = ("waves", "beverloo")  # built-in studies whose tables the claims read
+
+
+def quick_study(spec: Spec) -> Spec:
+    """A built-in study cut for a quick reproduce: 3,000 steps, two seeds, the first two
+    values of each grid key and the first two labels of each variant."""
+    return dataclasses.replace(
+        spec,
+        steps=QUICK_STEPS,
+        seconds=None,
+        seeds=spec.seeds[:QUICK_SEEDS],
+        grid={key: values[:2] for key, values in spec.grid.items()},
+        variants={name: dict(list(labels.items())[:2]) for name, labels in spec.variants.items()},
+        remaining_at=(),
+    )
+
+
+def labels() -> list[str]:
+    """Every name ``reproduce --only`` takes: the ensembles, then the studies."""
+    return [e.label for e in ENSEMBLES] + list(STUDIES)
+
+
+def studies(quick: bool = False, only: list[str] | None = None) -> list[Spec]:
+    """The studies of a reproduce, in ``labels()`` order (those named in ``only``)."""
+    chosen = [e.spec(quick) for e in ENSEMBLES if only is None or e.label in only]
+    for name in STUDIES:
+        if only is None or name in only:
+            spec = load_spec(name)
+            chosen.append(quick_study(spec) if quick else spec)
+    return chosen
 
 
 @dataclass
 class RunResult:
-    """What one run gave: its summary, its analysis results and arrays."""
+    """An ensemble's results: every run (seed, key, status, and its ``summary`` and
+    ``analysis`` as written), and the first finished seed's run as the representative one
+    the figures draw (its folder, analysis and arrays)."""
 
-    spec: RunSpec
+    ensemble: Ensemble
+    runs: list[dict[str, Any]]
     run_dir: Path
-    summary: dict[str, Any]
     results: dict[str, Any]
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
 
+    @property
+    def ok(self) -> list[dict[str, Any]]:
+        """The runs that finished and were analysed."""
+        return [r for r in self.runs if r["status"] == "ok" and "analysis" in r]
 
-def _finished_record(out: Path, scene: Scene) -> bool:
-    """Whether ``out`` holds a complete record of exactly this scene."""
-    path = out / "run.mcap"
-    if not (path.is_file() and (out / "summary.json").is_file()):
-        return False
-    try:
-        record = read_record(path)
-    except ValueError:
-        return False
-    return record.complete and record.info.scene == scene.data
+    def values(self, part: str, key: str, runs: list[dict[str, Any]] | None = None) -> list:
+        """``key`` of each finished run's ``part`` ("summary" or "analysis"), None where
+        absent."""
+        return [r[part].get(key) for r in (self.ok if runs is None else runs)]
+
+    def arrays_of(self, run: dict[str, Any]) -> dict[str, np.ndarray]:
+        """One run's analysis arrays."""
+        return _arrays(self.run_dir.parent / run["key"])
 
 
-def run_one(spec: RunSpec, runs_dir: Path, quick: bool = False, reuse: bool = False) -> RunResult:
-    """Run one scene into its MCAP record (with the density probe) and analyse the record;
-    with ``reuse``, a complete record of the same scene is analysed without running again."""
-    scene = spec.build(quick)
-    out = Path(runs_dir) / spec.label
-    out.mkdir(parents=True, exist_ok=True)
-    if not (reuse and _finished_record(out, scene)):
-        sim = Simulation(scene, plugins=default_manager(), output_dir=out)
-        sim.run()
-        write_json(out / "summary.json", sim.finish())
-    summary = json.loads((out / "summary.json").read_text())
-    analysis: Analysis = analyze(read_record(out / "run.mcap"))
-    write_analysis(analysis, out / "analysis")
-    return RunResult(spec, out / "analysis", summary, analysis.results, analysis.arrays)
+def _arrays(folder: Path) -> dict[str, np.ndarray]:
+    path = folder / ARRAYS
+    if not path.is_file():
+        return {}
+    with np.load(path) as data:
+        return {name: data[name] for name in data.files}
+
+
+def result_of(ensemble: Ensemble, table: Any, root: Path) -> RunResult:
+    """An ensemble's RunResult from its study table and folder."""
+    runs = [
+        {"seed": r["seed"], "key": r["key"], "status": r["status"]}
+        | read_run(run_dir(root, r["key"]))
+        for r in sorted(table.to_pylist(), key=lambda r: r["seed"])
+    ]
+    first = next((r for r in runs if r["status"] == "ok" and "analysis" in r), runs[0])
+    folder = run_dir(root, first["key"])
+    return RunResult(ensemble, runs, folder, first.get("analysis", {}), _arrays(folder))
+
+
+@dataclass
+class Reproduction:
+    """What a reproduce ran: each ensemble's RunResult and each study's folder."""
+
+    ensembles: dict[str, RunResult]
+    studies: dict[str, Path]
 
 
 def run_all(
     runs_dir: Path,
     quick: bool = False,
-    jobs: int | None = None,
     only: list[str] | None = None,
-    reuse: bool = False,
-) -> dict[str, RunResult]:
-    """Every run of ``RUNS`` (or those named in ``only``), ``jobs`` at a time, longest first."""
-    specs = [s for s in RUNS if only is None or s.label in only]
-    specs.sort(key=lambda s: -(s.steps or 140_000))
-    jobs = jobs or min(len(specs), os.cpu_count() or 1)
-    args = (specs, [runs_dir] * len(specs), [quick] * len(specs), [reuse] * len(specs))
-    if jobs <= 1:
-        results = list(map(run_one, *args))
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            results = list(pool.map(run_one, *args))
-    order = [s.label for s in RUNS]
-    return {r.spec.label: r for r in sorted(results, key=lambda r: order.index(r.spec.label))}
+    workers: int | None = None,
+    scheduler: str | None = None,
+    quiet: bool = False,
+) -> Reproduction:
+    """Every ensemble and study (or those named in ``only``) as one batch on the sweep
+    engine, each in ``runs_dir/LABEL``; runs finished there before are not run again."""
+    from ..study import sweep_many
+
+    specs = studies(quick, only)
+    roots = [Path(runs_dir) / spec.name for spec in specs]
+    tables = sweep_many(
+        list(zip(specs, roots, strict=True)), workers=workers, scheduler=scheduler, quiet=quiet
+    )
+    by_label = {e.label: e for e in ENSEMBLES}
+    done = Reproduction({}, {})
+    for spec, root, table in zip(specs, roots, tables, strict=True):
+        if spec.name in by_label:
+            done.ensembles[spec.name] = result_of(by_label[spec.name], table, root)
+        else:
+            done.studies[spec.name] = root
+    return done

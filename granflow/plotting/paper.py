@@ -15,11 +15,22 @@ plt = pyplot()
 
 
 class RunResult(Protocol):
-    """What the figures read of a run of the paper (``granflow.paper.runs.RunResult``)."""
+    """What the figures read of an ensemble (``granflow.paper.runs.RunResult``): its
+    representative run's folder, analysis and arrays, and every run."""
 
     run_dir: Path
     results: dict[str, Any]
     arrays: dict[str, np.ndarray]
+    runs: list[dict[str, Any]]
+
+    def arrays_of(self, run: dict[str, Any]) -> dict[str, np.ndarray]: ...
+
+
+class Reproduction(Protocol):
+    """The ensembles and study folders of a reproduce (``granflow.paper.runs``)."""
+
+    ensembles: dict[str, RunResult]
+    studies: dict[str, Path]
 
 
 COPIES = {  # run label, figure of its analysis -> name in the results folder
@@ -61,28 +72,135 @@ def _spectra(runs: dict[str, RunResult], labels: list[str], title: str, path: Pa
     return True
 
 
-def comparison_figures(runs: dict[str, RunResult], out_dir: Path) -> list[Path]:
-    """Copy each run's key figure and draw the spectra side by side."""
+def ensemble_spectrum(result: RunResult, numbers: dict[str, Any], path: Path) -> bool:
+    """Every flowing seed's probe spectrum (thin), their mean in log power (thick), the
+    shot-noise null of the first, the median fitted band, the transit frequency, Nyquist
+    and the paper's slope."""
+    seeds = set(numbers.get("seeds", []))
+    spectra = [
+        result.arrays_of(r) for r in result.runs if r["seed"] in seeds and r["status"] == "ok"
+    ]
+    spectra = [a for a in spectra if "spectrum_f" in a]
+    if not spectra:
+        return False
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    grid = spectra[0]["spectrum_f"]
+    logs = [np.interp(grid, a["spectrum_f"], np.log10(a["spectrum_p"])) for a in spectra]
+    for a in spectra:
+        ax.loglog(a["spectrum_f"], a["spectrum_p"], lw=0.5, color="0.75")
+    mean = 10 ** np.mean(logs, axis=0)
+    ax.loglog(grid, mean, lw=1.3, color="k", label=f"mean of {len(spectra)} seeds (log power)")
+    if "null_f" in spectra[0]:
+        null = spectra[0]
+        ax.loglog(
+            null["null_f"],
+            null["null_p"],
+            "--",
+            lw=0.9,
+            color="tab:blue",
+            label="shot-noise null (measured speeds)",
+        )
+    band = numbers.get("low_band_hz")
+    if band:
+        ax.axvspan(*band, color="tab:red", alpha=0.08, label="low band (median)")
+    high = numbers.get("high_band_hz")
+    if high:
+        ax.axvline(high[0], color="0.4", ls="--", lw=0.7)
+        ax.text(high[0], mean.max(), " transit", fontsize=7, rotation=90, va="top")
+    ax.axvline(grid[-1], color="0.4", ls=":", lw=0.7)
+    ax.text(grid[-1], mean.max(), " Nyquist", fontsize=7, rotation=90, va="top", ha="right")
+    mid = len(grid) // 8
+    ax.loglog(
+        grid, mean[mid] * (grid / grid[mid]) ** -2.7, "k:", lw=0.8, label="the paper's slope -2.7"
+    )
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("power ((particles/box)² / Hz)")
+    ax.set_title("probe density 6 d0 above the outlet, refilled (fig3)", fontsize=10)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def waves_figure(waves: dict[str, Any], path: Path) -> bool:
+    """The share of k-omega power moving up, and the up and down speeds, against theta."""
+    if not waves:
+        return False
+    theta = [float(t) for t in waves]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(8, 3.4))
+    w = list(waves.values())
+
+    def bars(ax: Any, key: str, label: str) -> None:
+        err = [x.get(f"{key}_sem") or 0.0 for x in w]
+        y = [np.nan if x.get(key) is None else x[key] for x in w]
+        ax.errorbar(theta, y, yerr=err, fmt="o-", capsize=3, label=label)
+
+    bars(left, "up_fraction", "up")
+    left.axhline(0.5, color="0.5", lw=0.7, ls=":")
+    left.set_xlabel("opening angle θ (degrees)")
+    left.set_ylabel("share of fluctuation power moving up")
+    bars(right, "up_speed", "up")
+    bars(right, "down_speed", "down")
+    bars(right, "flow_speed", "material on the axis")
+    right.axhline(0.0, color="0.5", lw=0.7)
+    right.set_xlabel("opening angle θ (degrees)")
+    right.set_ylabel("speed (d0/s, > 0 upwards)")
+    right.legend(fontsize=7)
+    fig.suptitle("density waves by direction (k-ω split), mean ± seed standard error", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any]) -> list[Path]:
+    """Copy each ensemble's representative figures and draw the comparisons: the spectra
+    side by side, the ensemble spectrum, the waves against the angle, the Beverloo fit."""
+    runs = done.ensembles
     written = []
     for label in ("fig1", "fig4"):  # the scenes' own snapshot steps (Fig. 1: 0, 10k, 100k, 140k)
-        run_folder = runs[label].run_dir.parent if label in runs else None
-        if run_folder is not None and (run_folder / "snapshots.npz").is_file():
-            written.append(snapshot_figure(run_folder, out_dir / f"{label}_snapshots.png"))
+        if label in runs and (runs[label].run_dir / "snapshots.npz").is_file():
+            path = out_dir / f"{label}_snapshots.png"
+            written.append(snapshot_figure(runs[label].run_dir, path))
     for (label, name), target in COPIES.items():
         if target in {p.name for p in written}:
             continue
         if label in runs and (runs[label].run_dir / name).is_file():
             shutil.copyfile(runs[label].run_dir / name, out_dir / target)
             written.append(out_dir / target)
-    compare = out_dir / "spectra_compare.png"
-    if _spectra(
-        runs,
-        ["fig3", "fig3_no_friction", "fig3_smooth_walls", "fig3_frictionless_walls"],
-        "rough frictional walls against the variants",
-        compare,
-    ):
-        written.append(compare)
-    dts = out_dir / "dt_spectra.png"
-    if _spectra(runs, ["fig3_dt1e-4", "fig3", "fig3_dt4e-4"], "time step", dts):
-        written.append(dts)
+    figures = [
+        (
+            "spectra_compare.png",
+            lambda p: _spectra(
+                runs,
+                ["fig3", "fig3_no_friction", "fig3_smooth_walls", "fig3_frictionless_walls"],
+                "rough frictional walls against the variants (first seed of each)",
+                p,
+            ),
+        ),
+        (
+            "dt_spectra.png",
+            lambda p: _spectra(
+                runs, ["fig3_dt1e-4", "fig3", "fig3_dt4e-4"], "time step (first seed of each)", p
+            ),
+        ),
+        (
+            "fig3_spectrum_ensemble.png",
+            lambda p: (
+                "fig3" in runs and ensemble_spectrum(runs["fig3"], numbers.get("spectrum", {}), p)
+            ),
+        ),
+        ("waves_theta.png", lambda p: waves_figure(numbers.get("waves", {}), p)),
+    ]
+    for name, draw in figures:
+        if draw(out_dir / name):
+            written.append(out_dir / name)
+    if "beverloo" in done.studies:
+        from .study import write_plots
+
+        for path in write_plots(done.studies["beverloo"], missing_ok=True):
+            if path.name == "beverloo.png":
+                shutil.copyfile(path, out_dir / path.name)
+                written.append(out_dir / path.name)
     return written

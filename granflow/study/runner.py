@@ -16,6 +16,7 @@ from typing import Any
 from ..io import write_json
 
 SUMMARY, ERROR, ANALYSIS = "summary.json", "error.json", "analysis.json"
+ARRAYS = "analysis.npz"
 
 
 def run_dir(root: str | Path, key: str) -> Path:
@@ -55,10 +56,17 @@ def _simulate(task: dict[str, Any], folder: Path) -> dict[str, Any]:
 
 
 def _analyze(folder: Path) -> None:
+    """``analysis.npz`` (the arrays: spectra, density, snapshots) and then
+    ``analysis.json`` with the figures, so that a present ``analysis.json`` means both."""
+    import numpy as np
+
     from ..analysis.report import analyze, write
+    from ..io import atomic_write
     from ..record.reader import read_record
 
-    write(analyze(read_record(folder / "run.mcap")), folder)
+    analysis = analyze(read_record(folder / "run.mcap"))
+    atomic_write(folder / ARRAYS, lambda handle: np.savez_compressed(handle, **analysis.arrays))
+    write(analysis, folder)
 
 
 def execute(task: dict[str, Any], root: str) -> dict[str, Any]:
