@@ -1,14 +1,24 @@
-"""The reproduce pipeline end to end, briefly (its numbers mean nothing at this length)."""
+"""The reproduce pipeline end to end on the sweep engine, briefly (its numbers mean nothing
+at this length), and the claims computed from ensembles of known numbers."""
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 import granflow
 from granflow.cli import main
 from granflow.errors import SceneError
+
+pytest.importorskip("distributed")
+
+from granflow.paper import ENSEMBLES, Ensemble, RunResult  # noqa: E402
+from granflow.paper.claims import Estimate, fig1_numbers, spectrum_numbers  # noqa: E402
+from granflow.study import plan  # noqa: E402
 
 
 def test_unset_removes_a_table() -> None:
@@ -20,55 +30,118 @@ def test_unset_removes_a_table() -> None:
         granflow.Scene.load("fig3", unset=["forces.nothing"])
 
 
-def test_reproduce_quick_writes_table_and_figures(tmp_path: Path) -> None:
+def test_every_ensemble_plans_with_the_probe_and_the_jam_stop() -> None:
+    sizes = {}
+    for ensemble in ENSEMBLES:
+        tasks = plan(ensemble.spec())
+        sizes[ensemble.label] = len(tasks)
+        for task in tasks:
+            observers = task["scene"]["observers"]
+            assert observers["density"] == {"top": 60.0}
+            assert observers["clogs"]["stop_after"] > 0
+            assert "mcap" in observers
+        assert len({t["key"] for t in tasks}) == len(tasks)
+    assert sizes["fig1"] >= 8 and sizes["fig3"] >= 4
+    assert min(sizes.values()) >= 4
+    long = plan(next(e for e in ENSEMBLES if e.label == "fig3").spec())[0]
+    assert long["steps"] * long["scene"]["scene"]["dt"] >= 300  # a decade of spectrum
+    no_friction = plan(next(e for e in ENSEMBLES if e.label == "fig3_no_friction").spec())[0]
+    assert "cundall" not in no_friction["scene"]["forces"]
+
+
+def test_reproduce_quick_writes_table_json_and_figures(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
-    out = tmp_path / "results"
-    code = main(
-        [
-            "reproduce",
-            "--quick",
-            "--only",
-            "fig1",
-            "--only",
-            "fig4",
-            "--jobs",
-            "1",
-            "--out",
-            str(out),
-            "--runs",
-            str(tmp_path / "runs"),
-        ]
-    )
-    assert code == 0
+    out, runs = tmp_path / "results", tmp_path / "runs"
+    args = ["reproduce", "--quick", "--workers", "2", "--out", str(out), "--runs", str(runs)]
+    args += ["--only", "fig1", "--only", "fig4", "--only", "waves"]
+    assert main(args) == 0
     table = (out / "results.md").read_text()
-    assert "Density waves" in table and "theta = 150" in table
-    assert (out / "fig1_snapshots.png").is_file() and (out / "results.json").is_file()
-    assert (tmp_path / "runs" / "fig4" / "run.mcap").is_file()
-    assert (tmp_path / "runs" / "fig4" / "analysis" / "analysis.json").is_file()
+    assert "Mode: **quick**" in table
+    assert "holes near the outlet travel upwards" in table and "θ = 150°" in table
+    results = json.loads((out / "results.json").read_text())
+    assert results["mode"] == "quick"
+    assert set(results["claims"]) == {"fig1", "waves"}
+    assert results["claims"]["fig1"]["seeds"] == [1, 2]
+    assert set(results["claims"]["waves"]) == {"10", "30"}
+    assert [s["seed"] for s in results["fig4"]["seeds"]] == [1, 2]
+    assert (out / "fig1_snapshots.png").is_file() and (out / "waves_theta.png").is_file()
+    records = sorted(runs.glob("fig4/runs/*/run.mcap"))
+    assert len(records) == 2
+    first = [r.stat().st_mtime_ns for r in records]
+    assert main(args) == 0  # a second reproduce runs nothing again
+    assert [r.stat().st_mtime_ns for r in records] == first
 
 
-def test_reproduce_refuses_an_unknown_run(capsys: pytest.CaptureFixture[str]) -> None:
+def test_reproduce_refuses_an_unknown_ensemble(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["reproduce", "--quick", "--only", "fig9"]) == 2
     assert "fig9" in capsys.readouterr().err
 
 
-def test_reproduce_reuses_a_finished_record(tmp_path: Path) -> None:
-    pytest.importorskip("matplotlib")
-    args = [
-        "reproduce",
-        "--quick",
-        "--only",
-        "fig4",
-        "--jobs",
-        "1",
-        "--reuse",
-        "--out",
-        str(tmp_path / "results"),
-        "--runs",
-        str(tmp_path / "runs"),
+def _result(runs: list[dict[str, Any]]) -> RunResult:
+    rows = [{"seed": k + 1, "key": f"k{k}", "status": "ok"} | r for k, r in enumerate(runs)]
+    return RunResult(Ensemble("test", "fig1"), rows, Path("."), {})
+
+
+def test_estimate_is_the_mean_and_seed_standard_error() -> None:
+    est = Estimate.of([1.0, 2.0, 3.0, None, math.nan])
+    assert est.mean == 2.0 and est.n == 3
+    assert est.sem == pytest.approx(1.0 / math.sqrt(3))
+    assert Estimate.of([5.0]).sem is None and Estimate.of([]).mean is None
+    assert Estimate.of([1.0, 2.0, 3.0]).text() == "2 ± 0.58"
+
+
+def test_fig1_numbers_over_seeds() -> None:
+    runs = [
+        {
+            "summary": {
+                "steps": 140000,
+                "simulated_time": 28.0,
+                "particles_remaining": left,
+                "particles_remaining_at_100000": 400 + left,
+            },
+            "analysis": {
+                "discharge_rate": rate,
+                "discharge_rate_err": 4.0,
+                "flowing_at_end": left > 0,
+            },
+        }
+        for rate, left in ((48.0, 100), (50.0, 0), (52.0, 80))
     ]
-    assert main(args) == 0
-    record = tmp_path / "runs" / "fig4" / "run.mcap"
-    first = record.stat().st_mtime_ns
-    assert main(args) == 0
-    assert record.stat().st_mtime_ns == first  # analysed again, not run again
+    n = fig1_numbers(_result(runs))
+    assert n["seeds"] == [1, 2, 3] and n["runs"] == 3
+    assert n["discharge_rate"] == pytest.approx(50.0)
+    assert n["discharge_rate_sem"] == pytest.approx(2.0 / math.sqrt(3))
+    assert n["discharge_rate_fit_err"] == 4.0
+    assert n["left_at_140k"] == pytest.approx(60.0) and n["left_at_100k"] == pytest.approx(460)
+    assert n["flowing_at_140k"] == 2
+
+
+def test_spectrum_numbers_leave_out_jammed_runs_and_combine_the_errors() -> None:
+    def run(slope: float | None, jam: float | None = None) -> dict[str, Any]:
+        analysis = {
+            "spectrum_slope": slope,
+            "spectrum_slope_err": 0.05,
+            "spectrum_slope_band_err": 0.3,
+            "spectrum_band_hz": [0.04, 0.5],
+            "spectrum_band_bins": 40,
+            "spectrum_band_decades": 1.1,
+            "high_band_hz": [0.6, 4.0],
+            "high_band_slope": -2.0,
+            "null_high_band_slope": -2.2,
+            "null_variance_ratio": 3.0,
+            "spectrum_duration_s": 330.0,
+            "jammed_at_s": jam,
+        }
+        return {"summary": {"simulated_time": 340.0}, "analysis": analysis}
+
+    n = spectrum_numbers(_result([run(-2.0), run(-2.4), run(None, jam=16.0), run(-2.2)]))
+    assert n["jammed_seeds"] == [3] and n["seeds"] == [1, 2, 4]
+    assert n["measurable_seeds"] == [1, 2, 4]
+    assert n["low_band_slope"] == pytest.approx(-2.2)
+    sem = Estimate.of([-2.0, -2.4, -2.2]).sem
+    assert n["low_band_slope_seed_sem"] == pytest.approx(sem)
+    assert n["low_band_slope_err"] == pytest.approx(math.hypot(sem, 0.3))
+    assert n["low_band_hz"] == [0.04, 0.5] and n["low_band_bins"] == 40
+    assert n["null_high_band_slope"] == -2.2 and n["null_variance_ratio"] == 3.0
+    none = spectrum_numbers(_result([run(None)]))
+    assert none["low_band_slope"] is None and none["low_band_slope_err"] is None

@@ -297,6 +297,15 @@ def test_progress_line_counts_done_failed_and_eta() -> None:
     quiet = io.StringIO()
     SweepProgress(3, enabled=False, stream=quiet).update()
     assert quiet.getvalue() == ""
+    log = io.StringIO()
+    lines = SweepProgress(3, stream=log, lines=True)
+    lines.update()
+    lines.update(failed=True)
+    lines.close()
+    assert [x[:31] for x in log.getvalue().splitlines()] == [
+        "sweep: 1/3 runs done, 0 failed,",
+        "sweep: 2/3 runs done, 1 failed,",
+    ]
 
 
 def test_the_readme_spec_plans_and_grid_keys_refine_variants() -> None:

@@ -96,7 +96,7 @@ def _gather(client: Any, jobs: list[Job], retries: int, quiet: bool) -> dict[str
     each by job name; a lost task's message as 'lost'."""
     from distributed import as_completed
 
-    progress = SweepProgress(len(jobs), enabled=not quiet and sys.stderr.isatty())
+    progress = SweepProgress(len(jobs), enabled=not quiet, lines=not sys.stderr.isatty())
     names = [_job_name(j) for j in jobs]
     futures = client.map(
         execute,

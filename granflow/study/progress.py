@@ -1,4 +1,5 @@
-"""A terminal progress line over a study's runs: done, failed, total and the ETA."""
+"""Progress over a study's runs (done, failed, total and the ETA): one line redrawn on a
+terminal, or a line per finished run in a log."""
 
 from __future__ import annotations
 
@@ -8,10 +9,17 @@ from typing import IO
 
 
 class SweepProgress:
-    """Redraws ``done / total, failed, ETA`` on ``stream`` after each run; silent when off."""
+    """Redraws ``done / total, failed, ETA`` on ``stream`` after each run, or with
+    ``lines`` writes it as a new line per run (for a log); silent when off."""
 
-    def __init__(self, total: int, enabled: bool = True, stream: IO[str] | None = None) -> None:
-        self.total, self.enabled = total, enabled
+    def __init__(
+        self,
+        total: int,
+        enabled: bool = True,
+        stream: IO[str] | None = None,
+        lines: bool = False,
+    ) -> None:
+        self.total, self.enabled, self.lines = total, enabled, lines
         self.stream = stream or sys.stderr
         self.done = self.failed = 0
         self.t0 = time.perf_counter()
@@ -24,18 +32,19 @@ class SweepProgress:
         self._draw()
 
     def _draw(self) -> None:
-        if not self.enabled:
+        if not self.enabled or (self.lines and not self.done):
             return
         elapsed = time.perf_counter() - self.t0
         eta = (self.total - self.done) * elapsed / self.done if self.done else float("nan")
-        self.stream.write(
-            f"\rsweep: {self.done}/{self.total} runs done, {self.failed} failed, "
-            f"ETA {eta:5.0f} s, {elapsed:5.0f} s elapsed "
+        text = (
+            f"sweep: {self.done}/{self.total} runs done, {self.failed} failed, "
+            f"ETA {eta:5.0f} s, {elapsed:5.0f} s elapsed"
         )
+        self.stream.write(f"{text}\n" if self.lines else f"\r{text} ")
         self.stream.flush()
 
     def close(self) -> None:
         """End the line."""
-        if self.enabled:
+        if self.enabled and not self.lines:
             self.stream.write("\n")
             self.stream.flush()
