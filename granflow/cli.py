@@ -174,6 +174,12 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="3,000 steps and 2 seeds each: checks the pipeline, not the physics",
     )
+    reproduce.add_argument(
+        "--readme",
+        type=Path,
+        metavar="README.md",
+        help="also write the claims table between the results markers of this file",
+    )
 
     export = sub.add_parser("export", help="write a scene for another code")
     export.add_argument("format", choices=["lammps"])
@@ -433,6 +439,8 @@ def _view(args: argparse.Namespace) -> int:
 
 def _reproduce(args: argparse.Namespace) -> int:
     from .paper import labels, run_all, write_report
+    from .paper.readme import block as readme_block
+    from .paper.readme import rows_of, update_readme
 
     known = labels()
     for label in args.only or []:
@@ -449,10 +457,20 @@ def _reproduce(args: argparse.Namespace) -> int:
     )
     check_writable_folder(out)
     check_writable_folder(runs_dir, "--runs")
+    if args.readme is not None:
+        if args.quick:
+            raise SceneError("--readme", str(args.readme), "a quick reproduce measures nothing")
+        if not args.readme.is_file():
+            raise SceneError("--readme", str(args.readme), "no such file")
+        readme_block(args.readme.read_text())
     done = run_all(
         runs_dir, quick=args.quick, only=args.only, workers=args.workers, scheduler=args.scheduler
     )
-    for path in write_report(done, out, quick=args.quick):
+    written = write_report(done, out, quick=args.quick)
+    if args.readme is not None:
+        update_readme(args.readme, rows_of(out / "results.json"))
+        written.append(args.readme)
+    for path in written:
         print(f"wrote {path}")
     return 0
 

@@ -133,7 +133,7 @@ def test_reproduce_quick_never_writes_docs_results(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.chdir(tmp_path)
-    assert main(["reproduce", "--quick", "--only", "fig1", "--jobs", "1"]) == 0
+    assert main(["reproduce", "--quick", "--only", "fig1", "--workers", "1"]) == 0
     assert not (tmp_path / "docs").exists()
     results = tmp_path / "runs" / "reproduce-quick" / "results"
     assert json.loads((results / "results.json").read_text())["mode"] == "quick"

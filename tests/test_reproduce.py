@@ -145,3 +145,32 @@ def test_spectrum_numbers_leave_out_jammed_runs_and_combine_the_errors() -> None
     assert n["null_high_band_slope"] == -2.2 and n["null_variance_ratio"] == 3.0
     none = spectrum_numbers(_result([run(None)]))
     assert none["low_band_slope"] is None and none["low_band_slope_err"] is None
+
+
+def test_the_readme_table_is_written_from_results_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from granflow.paper.readme import BEGIN, END, table_markdown, update_readme
+
+    rows = [
+        {"claim": "c", "measured": "1 ± 0.1", "verdict": "reproduced", "runs": "", "figure": ""}
+    ]
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\n{BEGIN}\nold table\n{END}\n\nafter\n")
+    update_readme(readme, rows)
+    assert readme.read_text() == f"# x\n\n{BEGIN}\n{table_markdown(rows)}\n{END}\n\nafter\n"
+    bare = tmp_path / "BARE.md"
+    bare.write_text("no markers\n")
+    assert main(["reproduce", "--readme", str(bare), "--runs", str(tmp_path / "r")]) == 2
+    assert "--readme" in capsys.readouterr().err
+    assert main(["reproduce", "--quick", "--readme", str(readme)]) == 2
+    assert not (tmp_path / "r").exists()
+
+
+def test_the_readme_results_table_is_the_one_in_results_json() -> None:
+    from granflow.paper.readme import block, rows_of, table_markdown
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "README.md").read_text()
+    start, end = block(text)
+    assert text[start:end].strip() == table_markdown(rows_of(root / "docs/results/results.json"))

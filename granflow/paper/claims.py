@@ -510,7 +510,7 @@ def write_report(done: Reproduction, out_dir: Path, quick: bool = False) -> list
     ]
     table = out_dir / "results.md"
     table.write_text("\n".join(lines) + "\n")
-    content: dict[str, Any] = {"mode": mode, "claims": numbers}
+    content: dict[str, Any] = {"mode": mode, "claims": numbers, "table": rows}
     for label, result in done.ensembles.items():
         content[label] = {
             "summary": result.ok[0]["summary"] if result.ok else {},
