@@ -174,3 +174,17 @@ def test_the_readme_results_table_is_the_one_in_results_json() -> None:
     text = (root / "README.md").read_text()
     start, end = block(text)
     assert text[start:end].strip() == table_markdown(rows_of(root / "docs/results/results.json"))
+
+
+def test_reproduce_runs_on_an_existing_cluster(tmp_path: Path) -> None:
+    from granflow.paper import run_all
+    from granflow.study import local_client
+
+    with local_client(workers=1) as client:
+        done = run_all(
+            tmp_path, quick=True, only=["fig4"], scheduler=client.scheduler.address, quiet=True
+        )
+    fig4 = done.ensembles["fig4"]
+    assert [r["seed"] for r in fig4.ok] == [1, 2]
+    assert all(r["summary"]["steps"] == 3000 for r in fig4.ok)
+    assert (fig4.run_dir / "analysis.npz").is_file() and "spectrum_f" not in fig4.arrays
