@@ -17,7 +17,7 @@ from granflow.errors import SceneError
 pytest.importorskip("distributed")
 
 from granflow.paper import ENSEMBLES, Ensemble, RunResult  # noqa: E402
-from granflow.paper.claims import Estimate, fig1_numbers, spectrum_numbers  # noqa: E402
+from granflow.paper.numbers import Estimate, fig1_numbers, spectrum_numbers  # noqa: E402
 from granflow.study import plan  # noqa: E402
 
 

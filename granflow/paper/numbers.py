@@ -1,0 +1,228 @@
+"""The ensemble numbers behind the paper's claims (the ``claims`` section of
+``results.json``): every number a mean over seeds with its seed standard error (std with
+ddof = 1 over sqrt n), stated with the seeds and the duration; where a run has its own error
+(a fit's), its mean over the seeds is kept beside it."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .runs import Reproduction, RunResult
+
+AGREE_SIGMAS = 2.0  # two numbers agree when they differ by less than this many errors
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A mean over seeds, its seed standard error (None below two values) and n."""
+
+    mean: float | None
+    sem: float | None
+    n: int
+
+    @classmethod
+    def of(cls, values: list[Any]) -> Estimate:
+        """The estimate from the finite numbers among ``values`` (bools count as 0/1)."""
+        a = np.array([float(v) for v in values if number(v)], float)
+        if not len(a):
+            return cls(None, None, 0)
+        sem = float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else None
+        return cls(float(a.mean()), sem, len(a))
+
+    def text(self, digits: int = 3) -> str:
+        """``mean ± sem`` (``mean`` alone from one value, ``n/a`` from none)."""
+        if self.mean is None:
+            return "n/a"
+        if self.sem is None:
+            return f"{self.mean:.{digits}g}"
+        return f"{self.mean:.{digits}g} ± {self.sem:.2g}"
+
+
+def number(value: Any) -> bool:
+    return isinstance(value, int | float) and math.isfinite(float(value))
+
+
+def agree(a: Estimate, b: Estimate | tuple[float, float]) -> bool | None:
+    """Whether two estimates differ by less than ``AGREE_SIGMAS`` combined errors (None when
+    either lacks an error)."""
+    mean_b, err_b = (b.mean, b.sem) if isinstance(b, Estimate) else b
+    if a.mean is None or a.sem is None or mean_b is None or err_b is None:
+        return None
+    return abs(a.mean - mean_b) < AGREE_SIGMAS * math.hypot(a.sem, err_b)
+
+
+def seeds_text(result: RunResult, runs: list[dict[str, Any]] | None = None) -> str:
+    chosen = result.ok if runs is None else runs
+    return f"{len(chosen)} seeds ({', '.join(str(r['seed']) for r in chosen)})"
+
+
+def seconds(result: RunResult) -> float:
+    """Simulated seconds of each run (the longest of the ensemble's runs)."""
+    times = [r["summary"].get("simulated_time") for r in result.ok]
+    return float(max((t for t in times if number(t)), default=0.0))
+
+
+def relative_variance(result: RunResult, runs: list[dict[str, Any]] | None = None) -> Estimate:
+    pairs = zip(
+        result.values("analysis", "density_probe_var", runs),
+        result.values("analysis", "density_probe_mean", runs),
+        strict=True,
+    )
+    return Estimate.of([v / m for v, m in pairs if number(v) and number(m) and m > 0])
+
+
+def jammed(result: RunResult) -> list[dict[str, Any]]:
+    """The runs of an ensemble that ended jammed (no discharge for ``JAM_AFTER`` s)."""
+    return [
+        r
+        for r in result.ok
+        if r["summary"].get("stopped") or r["analysis"].get("jammed_at_s") is not None
+    ]
+
+
+def flowing(result: RunResult) -> list[dict[str, Any]]:
+    """The runs of an ensemble that did not jam."""
+    stuck = {r["key"] for r in jammed(result)}
+    return [r for r in result.ok if r["key"] not in stuck]
+
+
+def fig1_numbers(result: RunResult) -> dict[str, Any]:
+    """Fig. 1: the discharge rate and the particles left over the ensemble."""
+    rate = Estimate.of(result.values("analysis", "discharge_rate"))
+    steps = max((r["summary"]["steps"] for r in result.ok), default=0)
+    return {
+        "seeds": [r["seed"] for r in result.ok],
+        "duration_s": seconds(result),
+        "steps": steps,
+        "discharge_rate": rate.mean,
+        "discharge_rate_sem": rate.sem,
+        "discharge_rate_fit_err": Estimate.of(result.values("analysis", "discharge_rate_err")).mean,
+        "left_at_100k": Estimate.of(result.values("summary", "particles_remaining_at_100000")).mean,
+        "left_at_100k_sem": Estimate.of(
+            result.values("summary", "particles_remaining_at_100000")
+        ).sem,
+        "left_at_140k": Estimate.of(result.values("summary", "particles_remaining")).mean,
+        "left_at_140k_sem": Estimate.of(result.values("summary", "particles_remaining")).sem,
+        "flowing_at_140k": sum(bool(v) for v in result.values("analysis", "flowing_at_end")),
+        "runs": len(result.ok),
+    }
+
+
+def spectrum_numbers(result: RunResult) -> dict[str, Any]:
+    """Fig. 3: the low-band slope over the seeds that did not jam and whose band was wide
+    enough; its error from the seed scatter and the band edges in quadrature (each part
+    kept); the high band's slope beside the null model's."""
+    runs = flowing(result)
+    measured = [r for r in runs if r["analysis"].get("spectrum_slope") is not None]
+    low = Estimate.of(result.values("analysis", "spectrum_slope", measured))
+    band_err = Estimate.of(result.values("analysis", "spectrum_slope_band_err", measured)).mean
+    fit_err = Estimate.of(result.values("analysis", "spectrum_slope_err", measured)).mean
+    parts = [e for e in (low.sem, band_err) if e is not None]
+    bands = [r["analysis"].get("spectrum_band_hz") for r in measured]
+    highs = [r["analysis"].get("high_band_hz") for r in runs if r["analysis"].get("high_band_hz")]
+    high = Estimate.of(result.values("analysis", "high_band_slope", runs))
+    null_high = Estimate.of(result.values("analysis", "null_high_band_slope", runs))
+    ratio = Estimate.of(result.values("analysis", "null_variance_ratio", runs))
+    duration = Estimate.of(result.values("analysis", "spectrum_duration_s", runs)).mean
+    notes = {r["analysis"].get("spectrum_note") for r in runs} - {None}
+    return {
+        "seeds": [r["seed"] for r in runs],
+        "jammed_seeds": [r["seed"] for r in jammed(result)],
+        "run_s": seconds(result),
+        "duration_s": duration,
+        "measurable_seeds": [r["seed"] for r in measured],
+        "low_band_hz": np.median(bands, axis=0).tolist() if bands else None,
+        "low_band_bins": int(np.median(result.values("analysis", "spectrum_band_bins", measured)))
+        if measured
+        else None,
+        "low_band_decades": Estimate.of(
+            result.values("analysis", "spectrum_band_decades", measured)
+        ).mean,
+        "low_band_slope": low.mean,
+        "low_band_slope_err": math.hypot(*parts) if parts and low.mean is not None else None,
+        "low_band_slope_seed_sem": low.sem,
+        "low_band_slope_band_err": band_err,
+        "low_band_slope_fit_err": fit_err,
+        "low_band_note": None if measured else "; ".join(sorted(notes)) or "no steady series",
+        "high_band_hz": np.median(highs, axis=0).tolist() if highs else None,
+        "high_band_slope": high.mean,
+        "high_band_slope_err": high.sem,
+        "null_high_band_slope": null_high.mean,
+        "null_high_band_slope_err": null_high.sem,
+        "null_variance_ratio": ratio.mean,
+        "null_variance_ratio_sem": ratio.sem,
+    }
+
+
+def _study_rows(folder: Path) -> list[dict[str, Any]]:
+    from ..study.beverloo import ok_rows
+
+    return ok_rows(folder)[0]
+
+
+def waves_numbers(folder: Path) -> dict[str, Any]:
+    """The k-omega split against the opening angle: per angle, the share of power moving
+    up and the up and down speeds, each over the seeds."""
+    out: dict[str, Any] = {}
+    rows = _study_rows(folder)
+    for theta in sorted({r["theta"] for r in rows}, key=float):
+        members = [r for r in rows if r["theta"] == theta]
+        entry: dict[str, Any] = {
+            "seeds": sorted(r["seed"] for r in members),
+            "duration_s": max(float(r.get("simulated_time") or 0.0) for r in members),
+        }
+        for name, key in (
+            ("up_fraction", "wave_up_fraction"),
+            ("up_speed", "wave_up_speed"),
+            ("down_speed", "wave_down_speed"),
+            ("flow_speed", "axis_flow_speed"),
+        ):
+            est = Estimate.of([r.get(key) for r in members])
+            entry[name], entry[f"{name}_sem"] = est.mean, est.sem
+        out[str(theta)] = entry
+    return out
+
+
+def beverloo_numbers(folder: Path) -> dict[str, Any]:
+    """The Beverloo fits of the outlet study (exponent fixed at 3/2, and free)."""
+    from ..study.beverloo import write_fits
+
+    path = write_fits(folder, "beverloo")
+    if path is None:
+        return {"note": "no outlet grid with discharge rates"}
+    fit = json.loads(path.read_text())[0]
+    if not fit["outlet"]:
+        return {"note": "no run gave a discharge rate"}
+    fixed, free = fit.get("fixed", {}), fit.get("free", {})
+    seeds = sorted({r["seed"] for r in _study_rows(folder)})
+    return {
+        "seeds": seeds,
+        "outlets": fit["outlet"],
+        "C": fixed.get("C"),
+        "C_err": fixed.get("C_err"),
+        "k": fixed.get("k"),
+        "k_err": fixed.get("k_err"),
+        "chi2_per_dof": fixed.get("chi2_per_dof"),
+        "exponent_free": free.get("beta"),
+        "exponent_free_err": free.get("beta_err"),
+    }
+
+
+def claim_numbers(done: Reproduction) -> dict[str, Any]:
+    """The ``claims`` section of ``results.json``."""
+    out: dict[str, Any] = {}
+    if "fig1" in done.ensembles:
+        out["fig1"] = fig1_numbers(done.ensembles["fig1"])
+    if "fig3" in done.ensembles:
+        out["spectrum"] = spectrum_numbers(done.ensembles["fig3"])
+    if "waves" in done.studies:
+        out["waves"] = waves_numbers(done.studies["waves"])
+    if "beverloo" in done.studies:
+        out["beverloo"] = beverloo_numbers(done.studies["beverloo"])
+    return out
