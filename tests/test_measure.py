@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -143,3 +144,16 @@ def test_a_jam_ends_the_run_when_asked_and_the_summary_says_why(tmp_path: Path) 
     assert summary["stopped"] == "jammed: no particle has left for 1 s" == stop["reason"]
     assert sim.step < 40000  # ended early
     assert 1.0 <= sim.time - last_discharge <= 1.0 + 100 * sim.dt  # checked every 100 steps
+
+
+def test_a_refilled_run_is_steady_once_a_tenth_of_its_first_fill_has_left() -> None:
+    record = MemoryRecord(every=1000)
+    scene = granflow.load_scene("small_hopper", ["scene.steps=16000", "sources.refill.every=100"])
+    granflow.Simulation(scene, observers=[record]).run()
+    results = analyze(record).results
+    out = sorted(e["t"] for e in record.events() if e["type"] == "discharged" for _ in e["ids"])
+    fill = scene.table("particles")["count"]
+    assert len(out) > 0.1 * fill
+    assert results["steady_window_s"][0] == pytest.approx(out[math.ceil(0.1 * fill) - 1])
+    assert results["steady_window_s"][0] != results["discharge_window_s"][0]  # not 10 % of all
+    assert results["steady_window_s"][1] == math.inf  # to the end

@@ -258,11 +258,17 @@ def analyze(record: Record) -> Analysis:
     r.update(density_info)
     result.arrays.update(density_arrays)
     # the steady flow: after the initial fall and fill (10 % discharged) and, in a hopper that
-    # empties, before it runs low (70 %); a refilled hopper stays steady to the end or until
-    # a jam that never clears
+    # empties, before it runs low (70 %). A refilled hopper is steady once 10 % of its first
+    # fill has left (not 10 % of all that leaves, which grows with the run) and stays so to
+    # the end or until a jam that never clears
     refilled = any(e["type"] == "inserted" for e in events)
     lo, hi = r.get("discharge_window_s", [0.0, math.inf])
     if refilled:
+        fill = int(scene.get("particles", {}).get("count", 0))
+        total = np.cumsum(counts_a)
+        settled = np.searchsorted(total, 0.1 * fill) if fill and len(total) else None
+        if settled is not None and settled < len(total):
+            lo = float(times_a[settled])
         hi = math.inf if flow.jammed_at_s is None else flow.jammed_at_s
     steady_window = [lo, hi]
     r["steady_window_s"] = steady_window
