@@ -82,7 +82,7 @@ ENSEMBLES = [
     Ensemble(
         "fig3",
         "fig3",
-        seeds=(1, 2, 3, 4, 5, 6),  # some jam: seed 1 after 16 s
+        seeds=tuple(range(1, 11)),  # about half jam within 340 s: ten give four or more
         seconds=SPECTRUM_SECONDS,
         frames_every=5000,
         notes="refilled; long enough for one decade of spectrum below the transit frequency",
