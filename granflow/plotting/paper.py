@@ -12,6 +12,7 @@ from .base import pyplot
 from .snapshots import snapshot_figure
 
 plt = pyplot()
+PAPER_SLOPE = -2.7  # Fig. 3
 
 
 class RunResult(Protocol):
@@ -86,33 +87,57 @@ def ensemble_spectrum(result: RunResult, numbers: dict[str, Any], path: Path) ->
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     grid = spectra[0]["spectrum_f"]
     logs = [np.interp(grid, a["spectrum_f"], np.log10(a["spectrum_p"])) for a in spectra]
-    for a in spectra:
-        ax.loglog(a["spectrum_f"], a["spectrum_p"], lw=0.5, color="0.75")
-    mean = 10 ** np.mean(logs, axis=0)
-    ax.loglog(grid, mean, lw=1.3, color="k", label=f"mean of {len(spectra)} seeds (log power)")
     if "null_f" in spectra[0]:
         null = spectra[0]
         ax.loglog(
             null["null_f"],
             null["null_p"],
-            "--",
-            lw=0.9,
+            lw=0.6,
             color="tab:blue",
+            alpha=0.6,
             label="shot-noise null (measured speeds)",
+            zorder=1,
         )
-    band = numbers.get("low_band_hz")
+    for a in spectra:
+        ax.loglog(a["spectrum_f"], a["spectrum_p"], lw=0.5, color="0.7", zorder=2)
+    mean = 10 ** np.mean(logs, axis=0)
+    ax.loglog(
+        grid, mean, lw=1.3, color="k", label=f"mean of {len(spectra)} seeds (log power)", zorder=3
+    )
+    band, slope = numbers.get("low_band_hz"), numbers.get("low_band_slope")
     if band:
         ax.axvspan(*band, color="tab:red", alpha=0.08, label="low band (median)")
+        if slope is not None:
+            inside = (grid >= band[0]) & (grid <= band[1])
+            f = grid[inside]
+            level = np.mean(np.log10(mean[inside]) - slope * np.log10(f))
+            ax.loglog(
+                f,
+                10**level * f**slope,
+                color="tab:red",
+                lw=1.2,
+                label=f"mean fitted slope {slope:.2f}",
+                zorder=4,
+            )
     high = numbers.get("high_band_hz")
     if high:
         ax.axvline(high[0], color="0.4", ls="--", lw=0.7)
-        ax.text(high[0], mean.max(), " transit", fontsize=7, rotation=90, va="top")
+        ax.text(high[0], mean.max() * 3, " transit", fontsize=7, rotation=90, va="top")
+        # the paper's slope through the mean at the middle of the high band
+        f = grid[grid >= high[0] / 10]
+        mid = float(np.sqrt(high[0] * high[1]))
+        anchor = float(np.interp(np.log10(mid), np.log10(grid), np.log10(mean)))
+        ax.loglog(
+            f,
+            10**anchor * (f / mid) ** PAPER_SLOPE,
+            "k:",
+            lw=0.8,
+            label=f"the paper's slope {PAPER_SLOPE}",
+        )
     ax.axvline(grid[-1], color="0.4", ls=":", lw=0.7)
-    ax.text(grid[-1], mean.max(), " Nyquist", fontsize=7, rotation=90, va="top", ha="right")
-    mid = len(grid) // 8
-    ax.loglog(
-        grid, mean[mid] * (grid / grid[mid]) ** -2.7, "k:", lw=0.8, label="the paper's slope -2.7"
-    )
+    ax.text(grid[-1], mean.max() * 3, " Nyquist", fontsize=7, rotation=90, va="top", ha="right")
+    top = max(mean.max(), spectra[0].get("null_p", mean).max())
+    ax.set_ylim(mean.min() / 3, top * 5)
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("power ((particles/box)² / Hz)")
     ax.set_title("probe density 6 d0 above the outlet, refilled (fig3)", fontsize=10)
