@@ -17,7 +17,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .errors import SceneError
-from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_random, segment_gap
+from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_lattice, place_random, segment_gap
 from .interfaces import PHASES, ForceLaw, Integrator, Observer, Segment, Source, WallSet
 from .plugins import PluginManager
 from .scene import Scene
@@ -143,6 +143,10 @@ def build_particles(
                 p["positions"][a],
                 f"particles {a} and {b} are at the same place",
             )
+    elif p.get("placement") == "lattice":
+        diam = draw_diameters(scene, rng, p["count"])
+        pos = lattice_positions(scene, hopper, walls, diam)
+        vel = np.zeros(len(pos), np.complex128)
     else:
         count = p["count"]
         d_min = max(1 - 2 * p["width"], 0.1) * scene.d0  # draw_diameters' lower cut
@@ -179,6 +183,31 @@ def check_fill(
             f"cannot fit: their area {needed:.4g} is {share:.0f} % of the {room:.4g} they "
             f"may fill, and random placement fills at most {100 * FILL_LIMIT:.0f} %",
         )
+
+
+def lattice_positions(
+    scene: Scene, hopper: Hopper | None, walls: WallSet, diam: np.ndarray
+) -> np.ndarray:
+    """Sites of a triangular lattice (``place_lattice``) in ``particles.region`` or in the
+    hopper from just above y = 0 up (where a floor's largest discs end), clear of its walls,
+    one per diameter."""
+    p = scene.table("particles")
+    gap = 1e-3 * scene.d0
+    inside = None
+    if "region" in p:
+        box = tuple(float(v) for v in p["region"])
+    elif hopper is not None:
+        box = hopper.box(2.0 * gap, hopper.height)  # clear of a floor's discs, tops at y = 0
+        inside = hopper.interior(0.5 * float(diam.max(initial=0.0)) + gap)
+    elif len(diam):
+        raise SceneError("particles.region", None, "needed when the scene has no hopper")
+    else:
+        return np.empty(0, np.complex128)
+    existing = (walls.disc_pos, walls.disc_diam) if len(walls.disc_pos) else None
+    try:
+        return place_lattice(diam, box, inside, existing, gap, float(p.get("squeeze", 0.0)))
+    except ValueError as exc:
+        raise SceneError("particles.count", len(diam), f"do not fit: {exc}") from None
 
 
 def random_positions(

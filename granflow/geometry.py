@@ -1,4 +1,4 @@
-"""Hopper geometry and random non-overlapping placement of particles."""
+"""Hopper geometry and the placement of particles: random non-overlapping, or on a lattice."""
 
 from __future__ import annotations
 
@@ -184,6 +184,80 @@ def place_random(
     if not require_all:
         return placed, placed_d
     raise ValueError(f"placed only {len(placed)} of {len(diameters)} particles without overlap")
+
+
+def place_lattice(
+    diameters: np.ndarray,
+    box: tuple[float, float, float, float],
+    inside: Callable[[np.ndarray], np.ndarray] | None = None,
+    existing: tuple[np.ndarray, np.ndarray] | None = None,
+    gap: float = 1e-3,
+    squeeze: float = 0.0,
+) -> np.ndarray:
+    """Sites of a triangular lattice in ``box`` = (x0, x1, y0, y1), lowest rows first, one
+    per diameter: spacing the largest diameter plus ``gap``, the first row resting on y0,
+    every site ``inside`` and at least ``gap`` clear of the ``existing`` (positions,
+    diameters). With ``squeeze``, neighbours in adjacent rows overlap by
+    ``squeeze * depth^(2/3)`` at ``depth`` below the top row (Hertz contacts under the weight
+    above), so that a pile starts near its static compression instead of falling onto
+    itself by the sum of its overlaps. A dense pile at
+    rest in one vectorised pass, where random placement would stop near half the area and
+    take minutes for 10^5 particles. Raises ValueError when the box holds fewer sites.
+
+    >>> sites = place_lattice(np.ones(3), (0.0, 10.0, 0.0, 10.0), gap=0.0)
+    >>> np.round(sites, 3).tolist()
+    [(1+0.5j), (2+0.5j), (3+0.5j)]
+    """
+    d = np.asarray(diameters, float)
+    if len(d) == 0:
+        return np.empty(0, np.complex128)
+    step = float(d.max()) + gap
+    overlap = np.zeros(int((box[3] - box[2]) / (0.8 * step)) + 1)  # more rows than fit
+    sites, heights = _lattice(step, overlap, box, inside, existing, gap)
+    for _ in range(2 if squeeze > 0 and len(sites) else 0):  # depths from the last pass's top
+        top = sites[min(len(d), len(sites)) - 1].imag
+        depth = np.maximum(top - heights, 0.0)
+        overlap = gap + np.minimum(squeeze * depth ** (2.0 / 3.0), 0.1 * step)
+        sites, heights = _lattice(step, overlap, box, inside, existing, gap)
+    if len(sites) < len(d):
+        raise ValueError(f"the lattice has {len(sites)} sites for {len(d)} particles")
+    return sites[: len(d)]
+
+
+def _lattice(
+    step: float,
+    overlap: np.ndarray,
+    box: tuple[float, float, float, float],
+    inside: Callable[[np.ndarray], np.ndarray] | None,
+    existing: tuple[np.ndarray, np.ndarray] | None,
+    gap: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of a triangular lattice from y0 up, ``step`` apart along a row (columns centred
+    on the box), row k+1 above row k by the rise at which neighbours in the two rows are
+    ``step - overlap[k]`` apart. Returns the sites in the box, ``inside`` and clear of
+    ``existing``, row by row, and the height of every row."""
+    x0, x1, y0, y1 = box
+    rise = np.sqrt((step - overlap) ** 2 - 0.25 * step * step)
+    heights = y0 + 0.5 * step + np.concatenate(([0.0], np.cumsum(rise)[:-1]))
+    rows = np.arange(np.count_nonzero(heights <= y1 - 0.5 * step))
+    half = int(0.5 * (x1 - x0) / step) + 1
+    cols = np.arange(-half, half + 1)
+    x = 0.5 * (x0 + x1) + (cols[None, :] + 0.5 * (rows[:, None] % 2)) * step
+    grid = x + 1j * heights[rows, None]
+    ok = (grid.real >= x0 + 0.5 * step) & (grid.real <= x1 - 0.5 * step)
+    if inside is not None:
+        ok &= inside(grid)
+    if existing is not None and len(existing[0]) and ok.any():
+        pos, diam = existing
+        where = np.flatnonzero(ok)
+        near = cKDTree(_xy(pos)).sparse_distance_matrix(
+            cKDTree(_xy(grid.ravel()[where])),
+            0.5 * (step + float(np.max(diam))) + gap,
+            output_type="ndarray",
+        )
+        clash = near["v"] < 0.5 * (step + diam[near["i"]]) + gap
+        ok.ravel()[where[near["j"][clash]]] = False
+    return grid[ok], heights
 
 
 def _xy(z: np.ndarray) -> np.ndarray:

@@ -69,6 +69,18 @@ CORE: dict[str, dict[str, Param]] = {
         "mass": Param(positive_real, "mass of a d0 particle", "mass", default=1.0),
         "mass_law": Param(one_of("sphere", "disc"), "m ~ d^3 or d^2", default="sphere"),
         "region": Param(array_of(real, length=4), "[x0, x1, y0, y1] to place in", default=ABSENT),
+        "placement": Param(
+            one_of("random", "lattice"),
+            "random (the default) or a dense triangular lattice at rest, lowest rows first",
+            default=ABSENT,
+        ),
+        "squeeze": Param(
+            non_negative_real,
+            "lattice: overlap of adjacent rows at unit depth below the top, growing as "
+            "depth^(2/3) (Hertz under the weight above), so a pile starts compressed",
+            "length^(1/3)",
+            default=ABSENT,
+        ),
         "positions": Param(array_of(_XY), "explicit [x, y] per particle", "length", ABSENT),
         "velocities": Param(array_of(_XY), "[vx, vy] per position", "length/s", ABSENT),
         "diameters": Param(array_of(positive_real), "one per position", "length", ABSENT),

@@ -11,7 +11,8 @@ from granflow.scene import apply_override, builtin_scene_names, parse_override
 
 def test_builtin_scenes_all_load_and_validate() -> None:
     names = builtin_scene_names()
-    assert {"fig1", "fig2", "fig3", "fig4", "small_hopper", "two_discs", "slope"} <= set(names)
+    builtins = {"fig1", "fig2", "fig3", "fig4", "small_hopper", "two_discs", "slope"}
+    assert builtins | {"fig1_10k", "pile_100k"} <= set(names)
     for name in names:
         scene = granflow.load_scene(name)
         assert scene.name == name
