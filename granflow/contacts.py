@@ -40,6 +40,10 @@ class ContactBatch:
       ``touch_t``: ``touch`` restricted to contacts with friction;
       ``fn``, ``ft``: the force accumulators laws add into; ``dt``: the time step;
       ``history``: the per-contact columns the scene's force laws declared.
+
+    The fields are refilled in place every step (work arrays of the list's length, made at
+    each rebuild), so a law or observer that keeps one beyond the step must copy it; a law
+    that needs room for its own intermediate results asks ``scratch``.
     """
 
     def __init__(self, history_columns: tuple[str, ...], dt: float) -> None:
@@ -63,6 +67,7 @@ class ContactBatch:
         for name in self.history_columns:
             self.history[name] = np.empty(0)
         self.size = 0
+        self._work: dict[tuple[str, type], np.ndarray] = {}
 
     def __len__(self) -> int:
         return self.size
@@ -77,6 +82,7 @@ class ContactBatch:
         ``rows_j`` (a wall) or ``rows_j=None`` gets no reaction force.
         """
         self.size = len(rows_i)
+        self._work = {}
         if self.history_columns:
             assert keys is not None
             self._carry_history(keys)
@@ -105,15 +111,30 @@ class ContactBatch:
         for name in self.history_columns:
             self.history[name] = arrays[f"history.{name}"].astype(float).copy()
 
+    def scratch(self, name: str, dtype: type = np.float64) -> np.ndarray:
+        """A work array of the list's length, the same one for ``name`` at every step until
+        the next rebuild; its contents are whatever its last user left. Lets a force law
+        keep its intermediate results out of new arrays (at 10^5 contacts every new array
+        is a trip to memory); names are the caller's, prefixed with its own to stay apart."""
+        key = (name, dtype)
+        buf = self._work.get(key)
+        if buf is None:
+            buf = self._work[key] = np.empty(self.size, dtype)
+        return buf
+
     def forces_on_particles(self) -> np.ndarray:
         """Sum of this group's pair forces on each free particle (complex)."""
-        f = (1j * self.ft - self.fn) * self.n
-        return self.incidence.sum(f)
+        c = np.complex128
+        f = np.multiply(1j, self.ft, out=self.scratch("core.c1", c))
+        np.subtract(f, self.fn, out=f)  # the product into another array, as in ``update``
+        return self.incidence.sum(np.multiply(f, self.n, out=self.scratch("core.f", c)))
 
     def _clear_derived(self) -> None:
         """Reset the accumulators and forget the fields derived on demand."""
-        self.fn = np.zeros(self.size)
-        self.ft = np.zeros(self.size)
+        self.fn = self.scratch("core.fn")
+        self.fn.fill(0.0)
+        self.ft = self.scratch("core.ft")
+        self.ft.fill(0.0)
         self._m_touch: np.ndarray | None = None
         self._touch_t: np.ndarray | None = None
 
@@ -121,14 +142,18 @@ class ContactBatch:
     def m_touch(self) -> np.ndarray:
         """m_eff where touching, else 0 (computed once per step, when a law first asks)."""
         if self._m_touch is None:
-            self._m_touch = self.m_eff * self.touch
+            self._m_touch = np.multiply(self.m_eff, self.touch, out=self.scratch("core.m_touch"))
         return self._m_touch
 
     @property
     def touch_t(self) -> np.ndarray:
         """``touch`` restricted to contacts with friction (computed on demand)."""
         if self._touch_t is None:
-            self._touch_t = self.touch if self.friction is None else self.touch * self.friction
+            self._touch_t = (
+                self.touch
+                if self.friction is None
+                else np.multiply(self.touch, self.friction, out=self.scratch("core.touch_t"))
+            )
         return self._touch_t
 
     def finish(self) -> None:
@@ -211,15 +236,22 @@ class PairContacts(ContactBatch):
         self._restore_history(arrays)
 
     def update(self, state: ParticleState) -> None:
-        """Fill the geometry fields from the current positions and velocities."""
+        """Fill the geometry fields from the current positions and velocities (into the
+        group's work arrays: the same arithmetic, no new arrays)."""
         pa, va = state.pos_all, state.vel_all
-        dr = pa[self.j] - pa[self.i]
-        dist = np.abs(dr)  # never 0: coincident particles are refused when a scene is built
-        xi = self.sum_r - dist
-        self.touch = xi > 0.0
-        self.xi = np.maximum(xi, 0.0)
-        self.n = dr / dist
-        rel = (va[self.i] - va[self.j]) * self.n.conj()
+        c = np.complex128
+        dr = np.take(pa, self.j, out=self.scratch("core.dr", c))
+        np.subtract(dr, np.take(pa, self.i, out=self.scratch("core.c1", c)), out=dr)
+        dist = np.abs(dr, out=self.scratch("core.dist"))  # never 0: refused at build
+        xi = np.subtract(self.sum_r, dist, out=self.scratch("core.xi"))
+        self.touch = np.greater(xi, 0.0, out=self.scratch("core.touch", np.bool_))
+        self.xi = np.maximum(xi, 0.0, out=xi)
+        self.n = np.divide(dr, dist, out=self.scratch("core.n", c))
+        dv = np.take(va, self.i, out=self.scratch("core.c1", c))
+        np.subtract(dv, np.take(va, self.j, out=self.scratch("core.c2", c)), out=dv)
+        conj = np.conjugate(self.n, out=self.scratch("core.c2", c))
+        # never a complex product in place: numpy 2.4 rounds it otherwise for one element
+        rel = np.multiply(dv, conj, out=self.scratch("core.rel", c))
         self.vn = rel.real
         self.vt = rel.imag
         self._clear_derived()

@@ -40,7 +40,10 @@ class NeighbourList:
             return True
         if state.n == 0:
             return False
-        return bool(np.abs(state.pos - self.reference).max() > 0.5 * self.skin)
+        moved = np.subtract(state.pos, self.reference, out=state.scratch("neighbours.moved"))
+        return bool(
+            np.abs(moved, out=state.scratch("neighbours.dist", np.float64)).max() > 0.5 * self.skin
+        )
 
     def rebuild(self, state: ParticleState, groups: Sequence[ContactBatch]) -> None:
         """Compact away discharged particles and rebuild every group's list."""

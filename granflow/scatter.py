@@ -36,6 +36,7 @@ class Incidence:
             data = np.column_stack((np.ones(size), -np.ones(size))).ravel()[keep]
         self.indices = indices.astype(np.int32)
         self.data = data.astype(np.complex128)
+        self._out = np.empty(self.shape[0], np.complex128)
         self._matrix = (
             None
             if _csc_matvec is not None
@@ -43,10 +44,12 @@ class Incidence:
         )
 
     def sum(self, values: np.ndarray) -> np.ndarray:
-        """Per-particle sums of ``values`` (complex, one per pair)."""
+        """Per-particle sums of ``values`` (complex, one per pair), into the same array at
+        every call (valid until the next call)."""
         if self._matrix is not None:
             return self._matrix @ values
-        out = np.zeros(self.shape[0], np.complex128)
+        out = self._out
+        out.fill(0.0)
         _csc_matvec(self.shape[0], self.shape[1], self.indptr, self.indices, self.data, values, out)
         return out
 

@@ -36,9 +36,21 @@ class ParticleState:
         self._columns: dict[str, np.ndarray] = {
             name: np.zeros(self.capacity, dtype) for name, dtype in _FREE_COLUMNS.items()
         }
+        self._scratch: dict[tuple[str, type], np.ndarray] = {}
         self._refresh_views()
 
     # -- layout -----------------------------------------------------------------------
+    def scratch(self, name: str, dtype: type = np.complex128) -> np.ndarray:
+        """A work array of one entry per free particle, the same memory for ``name`` at
+        every call while the count allows: its contents are whatever its last user left.
+        For the per-step arithmetic of integrators and the rebuild check, so that the step
+        makes no new arrays; names are the caller's, prefixed with its own to stay apart."""
+        key = (name, dtype)
+        buf = self._scratch.get(key)
+        if buf is None or len(buf) < self.n:
+            buf = self._scratch[key] = np.empty(self.capacity, dtype)
+        return buf[: self.n]
+
     def add_column(self, name: str, dtype: type = np.float64) -> np.ndarray:
         """Add a per-particle column (zero-filled) that follows insertions and compaction."""
         if name not in self._columns:

@@ -26,7 +26,10 @@ class Hertz(ForceLaw):
         self.Y = Y
 
     def add_forces(self, c: ContactBatch) -> None:
-        c.fn += self.Y * (c.xi * np.sqrt(c.xi))
+        f = np.sqrt(c.xi, out=c.scratch("hertz"))  # Y (xi sqrt(xi)), in place
+        f *= c.xi
+        f *= self.Y
+        c.fn += f
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         t_c = HERTZ_TIME * (m_eff / self.Y) ** 0.4 * speed**-0.2
@@ -48,7 +51,7 @@ class Hooke(ForceLaw):
         self.k = k
 
     def add_forces(self, c: ContactBatch) -> None:
-        c.fn += self.k * c.xi
+        c.fn += np.multiply(c.xi, self.k, out=c.scratch("hooke"))
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         return np.pi * np.sqrt(m_eff / self.k), self.k
@@ -78,7 +81,9 @@ class NormalDashpot(ForceLaw):
             self.phase = "normal_cap"
 
     def add_forces(self, c: ContactBatch) -> None:
-        c.fn += self.gamma * (c.m_touch * c.vn)
+        f = np.multiply(c.m_touch, c.vn, out=c.scratch("normal_dashpot"))
+        f *= self.gamma
+        c.fn += f
         if self.clip:
             np.maximum(c.fn, 0.0, out=c.fn)
 
@@ -99,7 +104,9 @@ class ViscousShear(ForceLaw):
         self.gamma_s = gamma_s
 
     def add_forces(self, c: ContactBatch) -> None:
-        c.ft -= self.gamma_s * (c.m_touch * c.vt)
+        f = np.multiply(c.m_touch, c.vt, out=c.scratch("viscous_shear"))
+        f *= self.gamma_s
+        c.ft -= f
 
     def damping_rate(self) -> float:
         return self.gamma_s
@@ -132,16 +139,19 @@ class Cundall(ForceLaw):
 
     def add_forces(self, c: ContactBatch) -> None:
         spring = c.history["delta_s"]
-        spring += c.vt * c.dt
+        work = c.scratch("cundall.work")
+        spring += np.multiply(c.vt, c.dt, out=work)
         spring *= c.touch_t
         others = c.ft
-        total = others - self.k_s * spring
-        cap = self.mu * np.abs(c.fn)
+        total = np.multiply(spring, self.k_s, out=c.scratch("cundall.total"))
+        np.subtract(others, total, out=total)
+        cap = np.abs(c.fn, out=work)
+        cap *= self.mu
         np.minimum(total, cap, out=total)
-        np.maximum(total, -cap, out=total)
+        np.maximum(total, np.negative(cap, out=cap), out=total)
         # where the cap bit, the spring takes the length that gives the capped force; elsewhere
         # this gives back the same length (to rounding)
-        np.divide(others - total, self.k_s, out=spring)
+        np.divide(np.subtract(others, total, out=work), self.k_s, out=spring)
         c.ft = total
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:

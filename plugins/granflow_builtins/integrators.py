@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from granflow import Integrator
 from granflow.state import ParticleState
 
@@ -14,11 +16,12 @@ class VelocityVerlet(Integrator):
     stability_limit = 2.0
 
     def before_forces(self, state: ParticleState, dt: float) -> None:
-        state.vel += (0.5 * dt) * state.acc
-        state.pos += dt * state.vel
+        work = state.scratch("integrator")
+        state.vel += np.multiply(0.5 * dt, state.acc, out=work)
+        state.pos += np.multiply(dt, state.vel, out=work)
 
     def after_forces(self, state: ParticleState, dt: float) -> None:
-        state.vel += (0.5 * dt) * state.acc
+        state.vel += np.multiply(0.5 * dt, state.acc, out=state.scratch("integrator"))
 
     def lammps(self) -> str:
         return "nve"  # LAMMPS's fix nve is velocity Verlet too
@@ -34,8 +37,9 @@ class SemiImplicitEuler(Integrator):
         pass
 
     def after_forces(self, state: ParticleState, dt: float) -> None:
-        state.vel += dt * state.acc
-        state.pos += dt * state.vel
+        work = state.scratch("integrator")
+        state.vel += np.multiply(dt, state.acc, out=work)
+        state.pos += np.multiply(dt, state.vel, out=work)
 
 
 class Gear5(Integrator):
