@@ -65,7 +65,7 @@ class Counted(np.ndarray):
         return result.view(Counted) if isinstance(result, np.ndarray) else result
 
     def __array_function__(self, func: Any, types: Any, args: Any, kwargs: Any) -> Any:
-        if func is np.take:
+        if func is np.take:  # values, index, out=, mode=
             CALLS["gather (np.take)"] += 1
             values, index = args[0], args[1]
             out = kwargs.get("out")

@@ -27,6 +27,13 @@ def _xy(z: np.ndarray) -> np.ndarray:
     return np.column_stack((z.real, z.imag))
 
 
+def _take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``values[index]`` into ``out``. The indices are valid, so ``mode="clip"`` changes
+    nothing but the speed: with the default "raise" numpy buffers ``out`` (3.5x slower at
+    3e5 elements)."""
+    return np.take(values, index, out=out, mode="clip")
+
+
 class ContactBatch:
     """What a force law sees: one entry per candidate contact, aligned with ``history``.
 
@@ -240,15 +247,15 @@ class PairContacts(ContactBatch):
         group's work arrays: the same arithmetic, no new arrays)."""
         pa, va = state.pos_all, state.vel_all
         c = np.complex128
-        dr = np.take(pa, self.j, out=self.scratch("core.dr", c))
-        np.subtract(dr, np.take(pa, self.i, out=self.scratch("core.c1", c)), out=dr)
+        dr = _take(pa, self.j, self.scratch("core.dr", c))
+        np.subtract(dr, _take(pa, self.i, self.scratch("core.c1", c)), out=dr)
         dist = np.abs(dr, out=self.scratch("core.dist"))  # never 0: refused at build
         xi = np.subtract(self.sum_r, dist, out=self.scratch("core.xi"))
         self.touch = np.greater(xi, 0.0, out=self.scratch("core.touch", np.bool_))
         self.xi = np.maximum(xi, 0.0, out=xi)
         self.n = np.divide(dr, dist, out=self.scratch("core.n", c))
-        dv = np.take(va, self.i, out=self.scratch("core.c1", c))
-        np.subtract(dv, np.take(va, self.j, out=self.scratch("core.c2", c)), out=dv)
+        dv = _take(va, self.i, self.scratch("core.c1", c))
+        np.subtract(dv, _take(va, self.j, self.scratch("core.c2", c)), out=dv)
         conj = np.conjugate(self.n, out=self.scratch("core.c2", c))
         # never a complex product in place: numpy 2.4 rounds it otherwise for one element
         rel = np.multiply(dv, conj, out=self.scratch("core.rel", c))
