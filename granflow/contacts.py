@@ -129,12 +129,17 @@ class ContactBatch:
             buf = self._work[key] = np.empty(self.size, dtype)
         return buf
 
-    def forces_on_particles(self) -> np.ndarray:
-        """Sum of this group's pair forces on each free particle (complex)."""
+    def pair_forces(self) -> np.ndarray:
+        """The force on each pair's first particle, (i ft - fn) n (complex), into the work
+        array ``core.f``."""
         c = np.complex128
         f = np.multiply(1j, self.ft, out=self.scratch("core.c1", c))
         np.subtract(f, self.fn, out=f)  # the product into another array, as in ``update``
-        return self.incidence.sum(np.multiply(f, self.n, out=self.scratch("core.f", c)))
+        return np.multiply(f, self.n, out=self.scratch("core.f", c))
+
+    def forces_on_particles(self) -> np.ndarray:
+        """Sum of this group's pair forces on each free particle (complex)."""
+        return self.incidence.sum(self.pair_forces())
 
     def _clear_derived(self) -> None:
         """Reset the accumulators and forget the fields derived on demand."""
@@ -171,6 +176,9 @@ class ContactBatch:
 
 class PairContacts(ContactBatch):
     """Free particle against free particle or fixed wall disc."""
+
+    # what ``update`` reads besides the work arrays: a slice of each makes a chunk of the list
+    chunk_fields = ("i", "j", "sum_r", "m_eff", "d_i", "d_j")
 
     def __init__(
         self, state: ParticleState, wall_friction: np.ndarray, history: tuple[str, ...], dt: float
@@ -262,6 +270,17 @@ class PairContacts(ContactBatch):
         self.vn = rel.real
         self.vt = rel.imag
         self._clear_derived()
+
+    def adopt_chunks(self) -> None:
+        """Take as this group's fields the work arrays that ``update``, the force laws and
+        ``finish`` filled chunk by chunk (``granflow.threads``)."""
+        c = np.complex128
+        self.xi, self.n = self.scratch("core.xi"), self.scratch("core.n", c)
+        self.touch = self.scratch("core.touch", np.bool_)
+        rel = self.scratch("core.rel", c)
+        self.vn, self.vt = rel.real, rel.imag
+        self.fn, self.ft = self.scratch("core.fn"), self.scratch("core.ft")
+        self._m_touch = self._touch_t = None
 
 
 class LineContacts(ContactBatch):

@@ -94,6 +94,18 @@ CORE: dict[str, dict[str, Param]] = {
     "neighbours": {
         "skin": Param(positive_real, "Verlet skin (default 0.2 d0)", "length", default=ABSENT),
     },
+    "numerics": {
+        "threads": Param(
+            integer(low=1),
+            "threads that share the contact work of big groups (1: none; the bits are the same)",
+            default=ABSENT,
+        ),
+        "thread_from": Param(
+            integer(low=1),
+            "contacts from which a group is worked in chunks by the threads",
+            default=ABSENT,
+        ),
+    },
     "stability": {
         "max_overlap": Param(
             real_in(0, 1, low_open=True),

@@ -30,6 +30,7 @@ from .neighbours import NeighbourList
 from .plugins import PluginManager, default_manager
 from .scene import Scene
 from .stability import Preflight, estimate
+from .threads import THREAD_FROM, ChunkPool
 from .triggers import Periodic
 
 _PARK_Y = -1.0e9  # discharged particles wait here, out of reach, until the next rebuild
@@ -47,7 +48,7 @@ def _physics_changes(recorded: Scene, scene: Scene) -> list[str]:
                 out[f"{prefix}{key}"] = value
         return out
 
-    free = ("observers.", "scene.steps")
+    free = ("observers.", "scene.steps", "numerics.threads", "numerics.thread_from")
     a, b = flat(recorded.data), flat(scene.data)
     keys = sorted(set(a) | set(b))
     return [k for k in keys if not k.startswith(free) and a.get(k) != b.get(k)]
@@ -120,6 +121,13 @@ class Simulation:
         for source in self.sources:
             source.bind(self)
         self.neighbours.invalidate()
+        numerics = scene.table("numerics")
+        threads = int(numerics.get("threads", 1))
+        self._pool = (
+            ChunkPool(threads, int(numerics.get("thread_from", THREAD_FROM)))
+            if threads > 1
+            else None
+        )
 
     # -- building -------------------------------------------------------------------------
     def mass_of(self, diameters: np.ndarray) -> np.ndarray:
@@ -303,14 +311,17 @@ class Simulation:
         for group in self.contact_groups:
             if group.size == 0:
                 continue
-            group.update(state)
-            for law in self.force_laws:
-                law.add_forces(group)
-            group.finish()
-            peak = group.xi.max()
+            if self._pool is not None and self._pool.takes(group):
+                peak, f = self._pool.forces(group, state, self.force_laws)
+            else:
+                group.update(state)
+                for law in self.force_laws:
+                    law.add_forces(group)
+                group.finish()
+                peak = group.xi.max()
+                f = group.forces_on_particles()
             if peak > self._window_overlap:
                 self._window_overlap = peak
-            f = group.forces_on_particles()
             total = f if total is None else total + f
         if total is None:
             state.acc[:] = self.gravity
