@@ -55,3 +55,25 @@ class StaticDiscGrid:
         cells = cy[inside] * self.nx + cx[inside]
         run, flat = expand(self.starts[cells], self.counts[cells])
         return inside[run], self.discs[flat]
+
+
+def z_order(pos: np.ndarray, cell: float) -> np.ndarray:
+    """The permutation that sorts points (complex) along a Z-order (Morton) curve over
+    square cells of side ``cell``: points near each other in the plane end up near each
+    other in the order, whichever way they lie, so gathers over neighbours stay in cache.
+
+    >>> z_order(np.array([1 + 1j, 0j, 1 + 0j, 1j]), 1.0).tolist()  # (0,0) (1,0) (0,1) (1,1)
+    [1, 2, 3, 0]
+    """
+    codes = np.zeros(len(pos), np.uint64)
+    for shift, axis in ((0, pos.real), (1, pos.imag)):
+        if not len(pos):
+            break
+        k = np.clip((axis - axis.min()) / cell, 0, 0xFFFF).astype(np.uint64)
+        for step, mask in _SPREAD:  # 16 bits to the even bits of 32
+            k = (k | (k << np.uint64(step))) & np.uint64(mask)
+        codes |= k << np.uint64(shift)
+    return np.argsort(codes, kind="stable")
+
+
+_SPREAD = ((8, 0x00FF00FF), (4, 0x0F0F0F0F), (2, 0x33333333), (1, 0x55555555))

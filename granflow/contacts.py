@@ -97,12 +97,15 @@ class ContactBatch:
 
     def _carry_history(self, keys: np.ndarray) -> None:
         """History columns for the new list: old values where a pair key survives, else 0.
-        Both key arrays are sorted, which keeps ``searchsorted`` fast."""
+        The old keys are looked up sorted (a list in memory order sorts them first)."""
         found = source = None
-        if len(self.keys) and len(keys):
-            where = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
-            found = self.keys[where] == keys
-            source = where[found]
+        old = self.keys
+        if len(old) and len(keys):
+            by_key = None if bool(np.all(old[1:] >= old[:-1])) else np.argsort(old)
+            ref = old if by_key is None else old[by_key]
+            where = np.minimum(np.searchsorted(ref, keys), len(ref) - 1)
+            found = ref[where] == keys
+            source = where[found] if by_key is None else by_key[where[found]]
         for name in self.history_columns:
             new = np.zeros(len(keys))
             if found is not None:
@@ -191,11 +194,12 @@ class PairContacts(ContactBatch):
         self._wall_friction = np.asarray(wall_friction, float)
         self._all_frictional = bool(np.all(self._wall_friction > 0))
 
-    def rebuild(self, state: ParticleState, skin: float) -> None:
-        """New candidate list from the current positions (dead particles compacted away)."""
+    def rebuild(self, state: ParticleState, skin: float, by_index: bool = False) -> None:
+        """New candidate list from the current positions (dead particles compacted away),
+        ordered by pair key, or with ``by_index`` by particle index (memory order)."""
         w, n = state.n_walls, state.n
         if n == 0:
-            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp))
+            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp), "given")
             return
         tree = cKDTree(_xy(state.pos), balanced_tree=False, compact_nodes=False)
         dmax = float(state.diam.max())
@@ -214,20 +218,28 @@ class PairContacts(ContactBatch):
         d_all = state.diam_all
         reach = 0.5 * (d_all[i] + d_all[j]) + skin
         near = np.abs(state.pos_all[j] - state.pos_all[i]) < reach
-        self.set_list(state, i[near], j[near])
+        self.set_list(state, i[near], j[near], "index" if by_index else "key")
 
-    def set_list(self, state: ParticleState, i: np.ndarray, j: np.ndarray) -> None:
-        """Adopt the candidate pairs (i, j): per-pair constants, keys, history, incidence."""
+    def set_list(self, state: ParticleState, i: np.ndarray, j: np.ndarray, order: str) -> None:
+        """Adopt the candidate pairs (i, j) sorted by ``order``: "key" (by pair key where a
+        law keeps history: fast lookups, i grouped), "index" (by i, then j: gathers in
+        memory order) or "given": per-pair constants, keys, history, incidence."""
         w = state.n_walls
         is_free = j >= w
         keys = None
-        if self.history_columns:  # sort by pair key: history lookups, and i grouped
+        if self.history_columns:
             ids_i = state.ids[i - w]
             ids_j = np.where(is_free, state.ids[np.maximum(j - w, 0)], 0)
             lo, hi = np.minimum(ids_i, ids_j), np.maximum(ids_i, ids_j)
             keys = np.where(is_free, (lo << 32) | hi, (ids_i << 32) | (_WALL_KEY + j))
-            order = np.argsort(keys)
-            keys, i, j, is_free = keys[order], i[order], j[order], is_free[order]
+        sort = None
+        if order == "index":
+            sort = np.lexsort((j, i))
+        elif order == "key" and keys is not None:
+            sort = np.argsort(keys)
+        if sort is not None:
+            i, j, is_free = i[sort], j[sort], is_free[sort]
+            keys = None if keys is None else keys[sort]
         d_all = state.diam_all
         self.i, self.j = i, j
         self.d_i, self.d_j = d_all[i], d_all[j]
@@ -247,7 +259,7 @@ class PairContacts(ContactBatch):
 
     def restore_list(self, state: ParticleState, arrays: dict[str, np.ndarray]) -> None:
         """Inverse of ``list_arrays``."""
-        self.set_list(state, arrays["i"].astype(np.intp), arrays["j"].astype(np.intp))
+        self.set_list(state, arrays["i"].astype(np.intp), arrays["j"].astype(np.intp), "given")
         self._restore_history(arrays)
 
     def update(self, state: ParticleState) -> None:
@@ -313,24 +325,27 @@ class LineContacts(ContactBatch):
         u = np.clip(((p - a) * ab.conj()).real / self.ab2[s], 0.0, 1.0)
         return a + u * ab
 
-    def rebuild(self, state: ParticleState, skin: float) -> None:
-        """New candidate list: every (particle, segment) closer than radius + skin."""
+    def rebuild(self, state: ParticleState, skin: float, by_index: bool = False) -> None:
+        """New candidate list: every (particle, segment) closer than radius + skin, ordered
+        by pair key, or with ``by_index`` by particle index."""
         if state.n == 0 or len(self.a) == 0:
-            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp))
+            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp), "given")
             return
         p = state.pos[:, None]
         s = np.arange(len(self.a))[None, :]
         dist = np.abs(self._closest(p, s) - p)
-        fi, fs = np.nonzero(dist < 0.5 * state.diam[:, None] + skin)
-        self.set_list(state, fi + state.n_walls, fs)
+        fi, fs = np.nonzero(dist < 0.5 * state.diam[:, None] + skin)  # by particle index
+        self.set_list(state, fi + state.n_walls, fs, "given" if by_index else "key")
 
-    def set_list(self, state: ParticleState, i: np.ndarray, seg: np.ndarray) -> None:
-        """Adopt the candidates (particle i, segment seg)."""
+    def set_list(self, state: ParticleState, i: np.ndarray, seg: np.ndarray, order: str) -> None:
+        """Adopt the candidates (particle i, segment seg), sorted by pair key where a law
+        keeps history and ``order`` is "key", else in the order given."""
         keys = None
         if self.history_columns:
             keys = (state.ids[i - state.n_walls] << 32) | seg
-            order = np.argsort(keys)
-            keys, i, seg = keys[order], i[order], seg[order]
+            if order == "key":
+                sort = np.argsort(keys)
+                keys, i, seg = keys[sort], i[sort], seg[sort]
         fi = i - state.n_walls
         self.i, self.seg = i, seg
         self.j = np.full(len(i), -1, np.intp)
@@ -347,7 +362,7 @@ class LineContacts(ContactBatch):
 
     def restore_list(self, state: ParticleState, arrays: dict[str, np.ndarray]) -> None:
         """Inverse of ``list_arrays``."""
-        self.set_list(state, arrays["i"].astype(np.intp), arrays["seg"].astype(np.intp))
+        self.set_list(state, arrays["i"].astype(np.intp), arrays["seg"].astype(np.intp), "given")
         self._restore_history(arrays)
 
     def update(self, state: ParticleState) -> None:

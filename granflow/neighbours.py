@@ -14,7 +14,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .cellgrid import z_order
 from .state import ParticleState
+
+SORT_FROM = 50_000  # particles; see docs/performance.md for the measurement
 
 if TYPE_CHECKING:
     from .contacts import ContactBatch
@@ -24,8 +27,9 @@ class NeighbourList:
     """Rebuild when some particle has moved more than half the ``skin`` since the last
     rebuild, or when particles or walls changed (``invalidate``)."""
 
-    def __init__(self, skin: float) -> None:
+    def __init__(self, skin: float, sort_from: int = SORT_FROM) -> None:
         self.skin = skin
+        self.sort_from = sort_from
         self.reference = np.empty(0, np.complex128)  # positions at the last rebuild
         self.stale = True  # the lists no longer match the particles or walls
         self.rebuilds = 0
@@ -46,10 +50,15 @@ class NeighbourList:
         )
 
     def rebuild(self, state: ParticleState, groups: Sequence[ContactBatch]) -> None:
-        """Compact away discharged particles and rebuild every group's list."""
+        """Compact away discharged particles and rebuild every group's list. From
+        ``sort_from`` particles on, the particles are first put in Z order and the lists
+        built in memory order, so that the step's gathers and scatter stay in cache."""
         state.compact()
+        in_memory_order = state.n >= self.sort_from
+        if in_memory_order:
+            state.reorder(z_order(state.pos, float(state.diam.max())))
         for group in groups:
-            group.rebuild(state, self.skin)
+            group.rebuild(state, self.skin, in_memory_order)
         self.reference = state.pos.copy()
         self.stale = False
         self.rebuilds += 1

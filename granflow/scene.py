@@ -93,6 +93,11 @@ CORE: dict[str, dict[str, Param]] = {
     },
     "neighbours": {
         "skin": Param(positive_real, "Verlet skin (default 0.2 d0)", "length", default=ABSENT),
+        "sort_from": Param(
+            integer(low=1),
+            "particles from which each rebuild puts them in Z order (memory order)",
+            default=ABSENT,
+        ),
     },
     "numerics": {
         "threads": Param(

@@ -26,7 +26,7 @@ from .contacts import ContactBatch, LineContacts, PairContacts
 from .errors import InstabilityError, SceneError
 from .events import Event
 from .interfaces import Integrator, Observer, Source
-from .neighbours import NeighbourList
+from .neighbours import SORT_FROM, NeighbourList
 from .plugins import PluginManager, default_manager
 from .scene import Scene
 from .stability import Preflight, estimate
@@ -88,7 +88,8 @@ class Simulation:
         self._particle_steps = 0.0
         self.max_overlap = 0.0
         self._window_overlap = 0.0
-        self.neighbours = NeighbourList(float(scene.table("neighbours")["skin"]))
+        nl = scene.table("neighbours")
+        self.neighbours = NeighbourList(float(nl["skin"]), int(nl.get("sort_from", SORT_FROM)))
 
         built = build(scene, self.plugins, self.rng, placing)
         self.hopper, self.walls, self.outlet_gap = built.hopper, built.walls, built.outlet_gap

@@ -139,6 +139,17 @@ class ParticleState:
         self.n = k
         self._refresh_views()
 
+    def reorder(self, order: np.ndarray) -> None:
+        """Put the free particles in the order ``order`` (a permutation of their slots),
+        every column with them: ids stay with their particles, only the memory order moves."""
+        w, n = self.n_walls, self.n
+        for buf in (self._pos_all, self._vel_all, self._diam_all):
+            buf[w : w + n] = buf[w + order]
+        self._ids[:n] = self._ids[order]
+        self._alive[:n] = self._alive[order]
+        for buf in self._columns.values():
+            buf[:n] = buf[order]
+
     # -- checkpoints ------------------------------------------------------------------------
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Every live slot of every buffer, walls included, for a checkpoint."""
