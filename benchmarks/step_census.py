@@ -12,19 +12,21 @@ every new array they return, with the bytes each reads and writes; the sparse sc
 counted by its own sizes (values, indices, pointers, result). Bytes moved are a streaming
 count: what a step would move between memory and the core if nothing stayed in a cache.
 
-The machine's limit is measured on arrays of 32 MiB (far beyond the caches): the copy
-bandwidth (``np.copyto``, read + write) and the bandwidth of a random gather of the same
-size (``np.take`` with shuffled indices, counting the values and indices read and the
-values written). A step that moves B bytes per particle-step cannot run faster than
-bandwidth / B particle-steps/s; the timed throughput (a separate run of the same steps
-with plain arrays, no counting) is given as a fraction of that bound.
+The machine's limit: the copy bandwidth (``np.copyto``, read + write) and a random gather
+(``np.take`` with shuffled indices: values and indices read, values written) on 32 MiB, the
+copy bandwidth again on arrays the size of one of the scene's contact arrays (where its
+work arrays live in the caches), and the time of one numpy call on a tiny array. A step
+that makes C calls and moves B bytes cannot take less than C t_call + B / bandwidth; the
+timed throughput (plain arrays, no counting) is given as a fraction of that bound.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
 from collections import Counter
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -90,20 +92,6 @@ class Counted(np.ndarray):
         return result
 
 
-def _count_scatter() -> None:
-    """Count ``Incidence.sum`` by its sizes (it runs in SciPy's compiled kernel; the
-    zeroing of its result counts as a fill, or a new array where it makes one)."""
-    original = scatter.Incidence.sum
-
-    def counted(self: scatter.Incidence, values: np.ndarray) -> np.ndarray:
-        CALLS["scatter (csc matvec)"] += 1
-        nnz = len(self.indices)
-        TOTALS["bytes moved"] += nnz * (16 + 4 + 16) + 16 * self.shape[1] + 32 * self.shape[0]
-        return original(self, _plain(values))
-
-    scatter.Incidence.sum = counted  # type: ignore[method-assign]
-
-
 class _CountingNumpy:
     """numpy, except that the array constructors return ``Counted`` arrays (and are
     counted): put in place of ``np`` in the engine's modules, so that accumulators, history
@@ -127,16 +115,34 @@ class _CountingNumpy:
         return construct
 
 
-def _counting(state: Any) -> None:
-    """View every buffer of ``state`` as ``Counted`` (its views follow), and let the
-    engine's modules build Counted arrays."""
+@contextlib.contextmanager
+def counting(state: Any) -> Iterator[None]:
+    """View every buffer of ``state`` as ``Counted`` (its views follow), let the engine's
+    modules build Counted arrays, and count ``Incidence.sum`` by its sizes (it runs in
+    SciPy's compiled kernel; the zeroing of its result counts as a fill); undone on exit."""
     for name in ("_pos_all", "_vel_all", "_diam_all"):
         setattr(state, name, getattr(state, name).view(Counted))
     for name, buf in state._columns.items():
         state._columns[name] = buf.view(Counted)
     state._refresh_views()
-    for module in (contacts, neighbours, scatter, simulation, state_module):
-        module.np = _CountingNumpy()  # type: ignore[attr-defined]
+    modules = (contacts, neighbours, scatter, simulation, state_module)
+    original = scatter.Incidence.sum
+
+    def counted_sum(self: scatter.Incidence, values: np.ndarray) -> np.ndarray:
+        CALLS["scatter (csc matvec)"] += 1
+        nnz = len(self.indices)
+        TOTALS["bytes moved"] += nnz * (16 + 4 + 16) + 16 * self.shape[1] + 32 * self.shape[0]
+        return original(self, _plain(values))
+
+    try:
+        for module in modules:
+            module.np = _CountingNumpy()  # type: ignore[attr-defined]
+        scatter.Incidence.sum = counted_sum  # type: ignore[method-assign]
+        yield
+    finally:
+        for module in modules:
+            module.np = np  # type: ignore[attr-defined]
+        scatter.Incidence.sum = original  # type: ignore[method-assign]
 
 
 def bandwidth(mib: int = 32, rounds: int = 7) -> dict[str, float]:
@@ -176,12 +182,12 @@ def census(name: str, steps: int, warmup: int | None = None) -> dict[str, Any]:
     sim.run(steps)
     seconds = time.perf_counter() - tick
     n = sim.state.n_alive
-    _counting(sim.state)
-    sim.neighbours.invalidate()  # a rebuild now builds the lists from Counted arrays
-    sim.run(1)
-    CALLS.clear()
-    TOTALS.clear()
-    sim.run(steps)
+    with counting(sim.state):
+        sim.neighbours.invalidate()  # a rebuild now builds the lists from Counted arrays
+        sim.run(1)
+        CALLS.clear()
+        TOTALS.clear()
+        sim.run(steps)
     return {
         "scene": name,
         "particles": n,
@@ -198,6 +204,26 @@ def census(name: str, steps: int, warmup: int | None = None) -> dict[str, Any]:
     }
 
 
+def call_time(rounds: int = 20_000) -> float:
+    """Seconds of one numpy call on a tiny array (``np.add`` into ``out=``, best of 5)."""
+    a, out = np.ones(16), np.empty(16)
+    best = []
+    for _ in range(5):
+        tick = time.perf_counter()
+        for _ in range(rounds):
+            np.add(a, a, out=out)
+        best.append((time.perf_counter() - tick) / rounds)
+    return min(best)
+
+
+def bound(row: dict[str, Any], t_call: float, copy: float) -> float:
+    """The fastest the step could run (particle-steps/s): its numpy calls at ``t_call``
+    each plus its bytes moved at the ``copy`` bandwidth."""
+    n = row["particles"]
+    seconds = row["calls per step"] * t_call + row["bytes moved per particle-step"] * n / copy
+    return n / seconds
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", action="append", help="built-in scene (repeatable)")
@@ -205,30 +231,36 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--warmup", type=int, help="steps first (default: per scene)")
     parser.add_argument("--markdown", action="store_true", help="print tables for the docs")
     args = parser.parse_args(argv)
-    _count_scatter()
-    bw = bandwidth()
-    print(", ".join(f"{k}: {v / 1e9:.2f} GB/s" for k, v in bw.items()))
+    big = bandwidth()
+    t_call = call_time()
+    print(", ".join(f"{k} (32 MiB): {v / 1e9:.2f} GB/s" for k, v in big.items()))
+    print(f"one numpy call on 16 elements: {t_call * 1e6:.2f} us")
     rows = [
         census(s, args.steps, args.warmup) for s in args.scene or ["fig1", "fig1_10k", "pile_100k"]
     ]
-    for row in rows:
-        limit = bw["copy"] / row["bytes moved per particle-step"]
-        row["limit, copy bandwidth"] = limit
-        row["fraction of the limit"] = row["particle-steps/s"] / limit
+    for row in rows:  # copy bandwidth on arrays the size of one contact array of the scene
+        row["copy bandwidth at its size"] = bandwidth(max(row["contacts"] * 16 / 2**20, 0.0625))[
+            "copy"
+        ]
+        row["bound"] = bound(row, t_call, row["copy bandwidth at its size"])
+        row["fraction of the bound"] = row["particle-steps/s"] / row["bound"]
         if not args.markdown:
             print(row)
     if args.markdown:
         print(
             "| scene | N | contacts | numpy calls / step | new arrays / step | bytes moved / "
-            "particle-step | M particle-steps/s | bound at copy bandwidth (M/s) | fraction |"
+            "particle-step | copy GB/s at its size | M particle-steps/s | bound (M/s) | "
+            "fraction |"
         )
-        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         for r in rows:
             print(
                 f"| {r['scene']} | {r['particles']:,} | {r['contacts']:,} | "
                 f"{r['calls per step']:.1f} | {r['new arrays per step']:.1f} | "
-                f"{r['bytes moved per particle-step']:.0f} | {r['particle-steps/s'] / 1e6:.2f} | "
-                f"{r['limit, copy bandwidth'] / 1e6:.1f} | {r['fraction of the limit']:.2f} |"
+                f"{r['bytes moved per particle-step']:.0f} | "
+                f"{r['copy bandwidth at its size'] / 1e9:.1f} | "
+                f"{r['particle-steps/s'] / 1e6:.2f} | {r['bound'] / 1e6:.1f} | "
+                f"{r['fraction of the bound']:.2f} |"
             )
 
 
