@@ -145,9 +145,9 @@ def counting(state: Any) -> Iterator[None]:
         scatter.Incidence.sum = original  # type: ignore[method-assign]
 
 
-def bandwidth(mib: int = 32, rounds: int = 7) -> dict[str, float]:
+def bandwidth(mib: float = 32, rounds: int = 7) -> dict[str, float]:
     """Copy and random-gather bandwidth (bytes/s, best of ``rounds``) on ``mib`` MiB."""
-    n = mib * 2**20 // 16
+    n = int(mib * 2**20) // 16
     src = np.random.default_rng(0).standard_normal(n) + 0j
     dst = np.empty_like(src)
     index = np.random.default_rng(1).permutation(n)
