@@ -6,10 +6,10 @@
 For each scene (observers left out) it runs ``--warmup`` steps (by default 30,000 for fig1
 and fig1_10k, whose particles placed at random have landed by then, 200 for pile_100k),
 times ``--steps`` steps, then counts ``--steps`` more with the state's arrays viewed as
-``Counted``, an ndarray subclass whose ``__array_ufunc__`` and ``__getitem__`` count every
-ufunc call (operators included), every fancy-index gather and
-every new array they return, with the bytes each reads and writes; the sparse scatter is
-counted by its own sizes (values, indices, pointers, result). Bytes moved are a streaming
+``Counted``, an ndarray subclass that counts every ufunc call (operators included), gather
+(``np.take`` or a fancy index), ``fill`` and new array, with the bytes each reads and
+writes; the engine's array constructors make Counted arrays while it counts, and the sparse
+scatter is counted by its own sizes (values, indices, pointers, result). Bytes moved are a streaming
 count: what a step would move between memory and the core if nothing stayed in a cache.
 
 The machine's limit: the copy bandwidth (``np.copyto``, read + write) and a random gather
