@@ -74,4 +74,6 @@ def test_step_census(benchmark: Any, tiny: bool) -> None:
     name, warmup, steps = ("small_hopper", 200, 10) if tiny else ("pile_100k", 100, 20)
     row = benchmark.pedantic(step_census.census, args=(name, steps, warmup), rounds=1)
     benchmark.extra_info.update({k: v for k, v in row.items() if k != "calls"})
-    assert row["calls per step"] > 20 and row["new arrays per step"] < 3
+    # most calls write into work arrays (41 of 55 made a new array before); a rebuild in the
+    # window adds its few dozen
+    assert row["calls per step"] > 20 and row["new arrays per step"] < row["calls per step"] / 5
