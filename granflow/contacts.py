@@ -27,6 +27,13 @@ def _xy(z: np.ndarray) -> np.ndarray:
     return np.column_stack((z.real, z.imag))
 
 
+def _take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``values[index]`` into ``out``. The indices are valid, so ``mode="clip"`` changes
+    nothing but the speed: with the default "raise" numpy buffers ``out`` (3.5x slower at
+    3e5 elements)."""
+    return np.take(values, index, out=out, mode="clip")
+
+
 class ContactBatch:
     """What a force law sees: one entry per candidate contact, aligned with ``history``.
 
@@ -40,6 +47,10 @@ class ContactBatch:
       ``touch_t``: ``touch`` restricted to contacts with friction;
       ``fn``, ``ft``: the force accumulators laws add into; ``dt``: the time step;
       ``history``: the per-contact columns the scene's force laws declared.
+
+    The fields are refilled in place every step (work arrays of the list's length, made at
+    each rebuild), so a law or observer that keeps one beyond the step must copy it; a law
+    that needs room for its own intermediate results asks ``scratch``.
     """
 
     def __init__(self, history_columns: tuple[str, ...], dt: float) -> None:
@@ -63,6 +74,7 @@ class ContactBatch:
         for name in self.history_columns:
             self.history[name] = np.empty(0)
         self.size = 0
+        self._work: dict[tuple[str, type], np.ndarray] = {}
 
     def __len__(self) -> int:
         return self.size
@@ -77,6 +89,7 @@ class ContactBatch:
         ``rows_j`` (a wall) or ``rows_j=None`` gets no reaction force.
         """
         self.size = len(rows_i)
+        self._work = {}
         if self.history_columns:
             assert keys is not None
             self._carry_history(keys)
@@ -84,12 +97,15 @@ class ContactBatch:
 
     def _carry_history(self, keys: np.ndarray) -> None:
         """History columns for the new list: old values where a pair key survives, else 0.
-        Both key arrays are sorted, which keeps ``searchsorted`` fast."""
+        The old keys are looked up sorted (a list in memory order sorts them first)."""
         found = source = None
-        if len(self.keys) and len(keys):
-            where = np.minimum(np.searchsorted(self.keys, keys), len(self.keys) - 1)
-            found = self.keys[where] == keys
-            source = where[found]
+        old = self.keys
+        if len(old) and len(keys):
+            by_key = None if bool(np.all(old[1:] >= old[:-1])) else np.argsort(old)
+            ref = old if by_key is None else old[by_key]
+            where = np.minimum(np.searchsorted(ref, keys), len(ref) - 1)
+            found = ref[where] == keys
+            source = where[found] if by_key is None else by_key[where[found]]
         for name in self.history_columns:
             new = np.zeros(len(keys))
             if found is not None:
@@ -105,15 +121,37 @@ class ContactBatch:
         for name in self.history_columns:
             self.history[name] = arrays[f"history.{name}"].astype(float).copy()
 
+    def scratch(self, name: str, dtype: type = np.float64) -> np.ndarray:
+        """A work array of the list's length, the same one for ``name`` at every step until
+        the next rebuild; its contents are whatever its last user left. Lets a force law
+        keep its intermediate results out of new arrays (at 10^5 contacts every new array
+        is a trip to memory); names are the caller's, prefixed with its own to stay apart."""
+        key = (name, dtype)
+        buf = self._work.get(key)
+        if buf is None:
+            buf = self._work[key] = np.empty(self.size, dtype)
+        return buf
+
+    def pair_forces(self) -> np.ndarray:
+        """The force on each pair's first particle, (i ft - fn) n (complex), into the work
+        array ``core.f`` (for a chunk of the list: ``granflow.threads``)."""
+        c = np.complex128
+        f = np.multiply(1j, self.ft, out=self.scratch("core.c1", c))
+        np.subtract(f, self.fn, out=f)  # the product into another array, as in ``update``
+        return np.multiply(f, self.n, out=self.scratch("core.f", c))
+
     def forces_on_particles(self) -> np.ndarray:
-        """Sum of this group's pair forces on each free particle (complex)."""
-        f = (1j * self.ft - self.fn) * self.n
-        return self.incidence.sum(f)
+        """Sum of this group's pair forces on each free particle (complex). An expression
+        of temporaries, not ``pair_forces``: on big arrays numpy reuses them in place, which
+        touches one array less than a product into a third (15 % faster at 3e5 pairs)."""
+        return self.incidence.sum((1j * self.ft - self.fn) * self.n)
 
     def _clear_derived(self) -> None:
         """Reset the accumulators and forget the fields derived on demand."""
-        self.fn = np.zeros(self.size)
-        self.ft = np.zeros(self.size)
+        self.fn = self.scratch("core.fn")
+        self.fn.fill(0.0)
+        self.ft = self.scratch("core.ft")
+        self.ft.fill(0.0)
         self._m_touch: np.ndarray | None = None
         self._touch_t: np.ndarray | None = None
 
@@ -121,14 +159,18 @@ class ContactBatch:
     def m_touch(self) -> np.ndarray:
         """m_eff where touching, else 0 (computed once per step, when a law first asks)."""
         if self._m_touch is None:
-            self._m_touch = self.m_eff * self.touch
+            self._m_touch = np.multiply(self.m_eff, self.touch, out=self.scratch("core.m_touch"))
         return self._m_touch
 
     @property
     def touch_t(self) -> np.ndarray:
         """``touch`` restricted to contacts with friction (computed on demand)."""
         if self._touch_t is None:
-            self._touch_t = self.touch if self.friction is None else self.touch * self.friction
+            self._touch_t = (
+                self.touch
+                if self.friction is None
+                else np.multiply(self.touch, self.friction, out=self.scratch("core.touch_t"))
+            )
         return self._touch_t
 
     def finish(self) -> None:
@@ -139,6 +181,9 @@ class ContactBatch:
 
 class PairContacts(ContactBatch):
     """Free particle against free particle or fixed wall disc."""
+
+    # what ``update`` reads besides the work arrays: a slice of each makes a chunk of the list
+    chunk_fields = ("i", "j", "sum_r", "m_eff", "d_i", "d_j")
 
     def __init__(
         self, state: ParticleState, wall_friction: np.ndarray, history: tuple[str, ...], dt: float
@@ -151,11 +196,12 @@ class PairContacts(ContactBatch):
         self._wall_friction = np.asarray(wall_friction, float)
         self._all_frictional = bool(np.all(self._wall_friction > 0))
 
-    def rebuild(self, state: ParticleState, skin: float) -> None:
-        """New candidate list from the current positions (dead particles compacted away)."""
+    def rebuild(self, state: ParticleState, skin: float, by_index: bool = False) -> None:
+        """New candidate list from the current positions (dead particles compacted away),
+        ordered by pair key, or with ``by_index`` by particle index (memory order)."""
         w, n = state.n_walls, state.n
         if n == 0:
-            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp))
+            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp), "given")
             return
         tree = cKDTree(_xy(state.pos), balanced_tree=False, compact_nodes=False)
         dmax = float(state.diam.max())
@@ -174,20 +220,28 @@ class PairContacts(ContactBatch):
         d_all = state.diam_all
         reach = 0.5 * (d_all[i] + d_all[j]) + skin
         near = np.abs(state.pos_all[j] - state.pos_all[i]) < reach
-        self.set_list(state, i[near], j[near])
+        self.set_list(state, i[near], j[near], "index" if by_index else "key")
 
-    def set_list(self, state: ParticleState, i: np.ndarray, j: np.ndarray) -> None:
-        """Adopt the candidate pairs (i, j): per-pair constants, keys, history, incidence."""
+    def set_list(self, state: ParticleState, i: np.ndarray, j: np.ndarray, order: str) -> None:
+        """Adopt the candidate pairs (i, j) sorted by ``order``: "key" (by pair key where a
+        law keeps history: fast lookups, i grouped), "index" (by i, then j: gathers in
+        memory order) or "given": per-pair constants, keys, history, incidence."""
         w = state.n_walls
         is_free = j >= w
         keys = None
-        if self.history_columns:  # sort by pair key: history lookups, and i grouped
+        if self.history_columns:
             ids_i = state.ids[i - w]
             ids_j = np.where(is_free, state.ids[np.maximum(j - w, 0)], 0)
             lo, hi = np.minimum(ids_i, ids_j), np.maximum(ids_i, ids_j)
             keys = np.where(is_free, (lo << 32) | hi, (ids_i << 32) | (_WALL_KEY + j))
-            order = np.argsort(keys)
-            keys, i, j, is_free = keys[order], i[order], j[order], is_free[order]
+        sort = None
+        if order == "index":
+            sort = np.lexsort((j, i))
+        elif order == "key" and keys is not None:
+            sort = np.argsort(keys)
+        if sort is not None:
+            i, j, is_free = i[sort], j[sort], is_free[sort]
+            keys = None if keys is None else keys[sort]
         d_all = state.diam_all
         self.i, self.j = i, j
         self.d_i, self.d_j = d_all[i], d_all[j]
@@ -207,22 +261,40 @@ class PairContacts(ContactBatch):
 
     def restore_list(self, state: ParticleState, arrays: dict[str, np.ndarray]) -> None:
         """Inverse of ``list_arrays``."""
-        self.set_list(state, arrays["i"].astype(np.intp), arrays["j"].astype(np.intp))
+        self.set_list(state, arrays["i"].astype(np.intp), arrays["j"].astype(np.intp), "given")
         self._restore_history(arrays)
 
     def update(self, state: ParticleState) -> None:
-        """Fill the geometry fields from the current positions and velocities."""
+        """Fill the geometry fields from the current positions and velocities (into the
+        group's work arrays: the same arithmetic, no new arrays)."""
         pa, va = state.pos_all, state.vel_all
-        dr = pa[self.j] - pa[self.i]
-        dist = np.abs(dr)  # never 0: coincident particles are refused when a scene is built
-        xi = self.sum_r - dist
-        self.touch = xi > 0.0
-        self.xi = np.maximum(xi, 0.0)
-        self.n = dr / dist
-        rel = (va[self.i] - va[self.j]) * self.n.conj()
+        c = np.complex128
+        dr = _take(pa, self.j, self.scratch("core.dr", c))
+        np.subtract(dr, _take(pa, self.i, self.scratch("core.c1", c)), out=dr)
+        dist = np.abs(dr, out=self.scratch("core.dist"))  # never 0: refused at build
+        xi = np.subtract(self.sum_r, dist, out=self.scratch("core.xi"))
+        self.touch = np.greater(xi, 0.0, out=self.scratch("core.touch", np.bool_))
+        self.xi = np.maximum(xi, 0.0, out=xi)
+        self.n = np.divide(dr, dist, out=self.scratch("core.n", c))
+        dv = _take(va, self.i, self.scratch("core.c1", c))
+        np.subtract(dv, _take(va, self.j, self.scratch("core.c2", c)), out=dv)
+        conj = np.conjugate(self.n, out=self.scratch("core.c2", c))
+        # never a complex product in place: numpy 2.4 rounds it otherwise for one element
+        rel = np.multiply(dv, conj, out=self.scratch("core.rel", c))
         self.vn = rel.real
         self.vt = rel.imag
         self._clear_derived()
+
+    def adopt_chunks(self) -> None:
+        """Take as this group's fields the work arrays that ``update``, the force laws and
+        ``finish`` filled chunk by chunk (``granflow.threads``)."""
+        c = np.complex128
+        self.xi, self.n = self.scratch("core.xi"), self.scratch("core.n", c)
+        self.touch = self.scratch("core.touch", np.bool_)
+        rel = self.scratch("core.rel", c)
+        self.vn, self.vt = rel.real, rel.imag
+        self.fn, self.ft = self.scratch("core.fn"), self.scratch("core.ft")
+        self._m_touch = self._touch_t = None
 
 
 class LineContacts(ContactBatch):
@@ -255,24 +327,27 @@ class LineContacts(ContactBatch):
         u = np.clip(((p - a) * ab.conj()).real / self.ab2[s], 0.0, 1.0)
         return a + u * ab
 
-    def rebuild(self, state: ParticleState, skin: float) -> None:
-        """New candidate list: every (particle, segment) closer than radius + skin."""
+    def rebuild(self, state: ParticleState, skin: float, by_index: bool = False) -> None:
+        """New candidate list: every (particle, segment) closer than radius + skin, ordered
+        by pair key, or with ``by_index`` by particle index."""
         if state.n == 0 or len(self.a) == 0:
-            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp))
+            self.set_list(state, np.empty(0, np.intp), np.empty(0, np.intp), "given")
             return
         p = state.pos[:, None]
         s = np.arange(len(self.a))[None, :]
         dist = np.abs(self._closest(p, s) - p)
-        fi, fs = np.nonzero(dist < 0.5 * state.diam[:, None] + skin)
-        self.set_list(state, fi + state.n_walls, fs)
+        fi, fs = np.nonzero(dist < 0.5 * state.diam[:, None] + skin)  # by particle index
+        self.set_list(state, fi + state.n_walls, fs, "given" if by_index else "key")
 
-    def set_list(self, state: ParticleState, i: np.ndarray, seg: np.ndarray) -> None:
-        """Adopt the candidates (particle i, segment seg)."""
+    def set_list(self, state: ParticleState, i: np.ndarray, seg: np.ndarray, order: str) -> None:
+        """Adopt the candidates (particle i, segment seg), sorted by pair key where a law
+        keeps history and ``order`` is "key", else in the order given."""
         keys = None
         if self.history_columns:
             keys = (state.ids[i - state.n_walls] << 32) | seg
-            order = np.argsort(keys)
-            keys, i, seg = keys[order], i[order], seg[order]
+            if order == "key":
+                sort = np.argsort(keys)
+                keys, i, seg = keys[sort], i[sort], seg[sort]
         fi = i - state.n_walls
         self.i, self.seg = i, seg
         self.j = np.full(len(i), -1, np.intp)
@@ -289,7 +364,7 @@ class LineContacts(ContactBatch):
 
     def restore_list(self, state: ParticleState, arrays: dict[str, np.ndarray]) -> None:
         """Inverse of ``list_arrays``."""
-        self.set_list(state, arrays["i"].astype(np.intp), arrays["seg"].astype(np.intp))
+        self.set_list(state, arrays["i"].astype(np.intp), arrays["seg"].astype(np.intp), "given")
         self._restore_history(arrays)
 
     def update(self, state: ParticleState) -> None:
