@@ -22,6 +22,7 @@ from .numbers import (
     number,
     relative_variance,
     seconds,
+    seed_list,
     seeds_text,
 )
 from .runs import JAM_AFTER, Reproduction
@@ -69,11 +70,12 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
     if "fig1" in numbers:
         n = numbers["fig1"]
         add(
-            "Fig. 1: about 1500 particles still flow out at 140,000 steps (D = 8 d0)",
+            "Fig. 1: the hopper of about 1500 particles (θ = 30°, D = 8 d0) still flows at "
+            "140,000 steps",
             f"{n['runs']} seeds, {n['duration_s']:.0f} s each: {n['flowing_at_140k']} of "
-            f"{n['runs']} still flowing at {n['steps']} steps; left "
+            f"{n['runs']} still flowing at {n['steps']:,} steps; left "
             f"{_pm(n['left_at_100k'], n['left_at_100k_sem'])} at 100,000 and "
-            f"{_pm(n['left_at_140k'], n['left_at_140k_sem'])} at {n['steps']}; discharge rate "
+            f"{_pm(n['left_at_140k'], n['left_at_140k_sem'])} at {n['steps']:,}; discharge rate "
             f"{_pm(n['discharge_rate'], n['discharge_rate_sem'])} /s (each fit ± "
             f"{_fmt(n['discharge_rate_fit_err'], 2)})",
             _verdict(n["flowing_at_140k"] * 2 > n["runs"] if n["runs"] else None),
@@ -90,8 +92,9 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
         stagnant = Estimate.of(r.values("analysis", "stagnant_particles"))
         add(
             f"Fig. 4: θ = 150°, stagnant zones; {PAPER_FIG4_REMAINING} particles remain",
-            f"{seeds_text(r)}, {seconds(r):.0f} s: {left.text()} remain, {stagnant.text()} of "
-            "them stagnant over the last 2 s",
+            f"{seeds_text(r)}, {seconds(r):.0f} s: {left.text()} of the 400 poured remain "
+            f"(the paper gives no fill; the scene's is chosen), {stagnant.text()} of them "
+            "stagnant over the last 2 s",
             _verdict(agree(left, (PAPER_FIG4_REMAINING, 0.0)), "consistent", "differs"),
             ["fig4"],
             "fig4_stagnant.png",
@@ -99,13 +102,20 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
     dt_claim(done, add)
     if numbers.get("beverloo", {}).get("C") is not None:
         b = numbers["beverloo"]
+        exponent = agree(Estimate(b["exponent_free"], b["exponent_free_err"], 2), (1.5, 0.0))
+        verdict = _verdict(exponent, "exponent consistent with 3/2", "exponent differs from 3/2")
+        if number(b["chi2_per_dof"]) and b["chi2_per_dof"] > 3:
+            verdict += (
+                f"; the law misses the seed means by more than their errors (χ²/dof "
+                f"{b['chi2_per_dof']:.1f})"
+            )
         add(
             "Outflow (beyond the paper): the 2D Beverloo law W = C ρ √g (D − k)^{3/2}",
             f"outlets {b['outlets'][0]:g}–{b['outlets'][-1]:g} d0, {len(b['seeds'])} seeds "
             f"each: C = {_pm(b['C'], b['C_err'])}, k = {_pm(b['k'], b['k_err'])} d0, "
             f"χ²/dof = {_fmt(b['chi2_per_dof'])}; exponent free: "
             f"{_pm(b['exponent_free'], b['exponent_free_err'])}",
-            _verdict(agree(Estimate(b["exponent_free"], b["exponent_free_err"], 2), (1.5, 0.0))),
+            verdict,
             ["beverloo"],
             "beverloo.png",
         )
@@ -157,16 +167,20 @@ def waves_claim(done: Reproduction, numbers: dict[str, Any], add: Any) -> None:
         )
     if not parts:
         return
-    ups = [w["up_fraction"] for w in waves.values() if number(w.get("up_fraction"))]
     fig1_up = (
         Estimate.of(runs["fig1"].values("analysis", "wave_up_fraction")) if "fig1" in runs else None
     )
     mostly_up = fig1_up is not None and fig1_up.mean is not None and fig1_up.mean > 0.5
+    half = [
+        f"{t}°"
+        for t, w in waves.items()
+        if number(w.get("up_fraction")) and w["up_fraction"] >= 0.4
+    ]
     verdict = (
         "reproduced"
         if mostly_up
-        else "not reproduced: most power moves down with the flow"
-        + ("; the up share grows with θ" if len(ups) > 1 and ups[-1] > ups[0] else "")
+        else "not reproduced at θ = 30°: most power moves down with the flow"
+        + (f"; about half moves up at {', '.join(half)}" if half else "")
     )
     add(
         "Figs. 1, 2: low-density holes near the outlet travel upwards",
@@ -197,12 +211,19 @@ def spectrum_claim(n: dict[str, Any], add: Any) -> None:
         if n["high_band_hz"]
         else "no band above the transit frequency"
     )
+    whole = (
+        f"; one line through every bin (the paper's way) gives "
+        f"{_pm(n['all_bins_slope'], n['all_bins_slope_err'])}"
+        if n.get("all_bins_slope") is not None
+        else ""
+    )
     ok = agree(Estimate(n["low_band_slope"], n["low_band_slope_err"], 2), PAPER_SLOPE)
     add(
         f"Fig. 3: 1/f^α spectrum 6 d0 above the outlet with refill, slope {PAPER_SLOPE[0]} ± "
         f"{PAPER_SLOPE[1]}",
         f"{len(n['seeds'])} flowing seeds of {n['run_s']:.0f} s ({_fmt(n['duration_s'])} s of "
-        f"steady series each; jammed: {n['jammed_seeds'] or 'none'}): {low}; {high}",
+        f"steady series each; jammed: {seed_list(n['jammed_seeds']) or 'none'}): {low}; "
+        f"{high}{whole}",
         "not measurable" if n["low_band_slope"] is None else _verdict(ok, "consistent", "differs"),
         ["fig3"],
         "fig3_spectrum.png",

@@ -57,9 +57,27 @@ def agree(a: Estimate, b: Estimate | tuple[float, float]) -> bool | None:
     return abs(a.mean - mean_b) < AGREE_SIGMAS * math.hypot(a.sem, err_b)
 
 
+def seed_list(seeds: list[int]) -> str:
+    """Seeds as runs of consecutive numbers.
+
+    >>> seed_list([1, 2, 3, 5, 7, 8])
+    '1–3, 5, 7–8'
+    """
+    parts: list[str] = []
+    for seed in sorted(seeds):
+        if parts and parts[-1].split("–")[-1] == str(seed - 1):
+            parts[-1] = f"{parts[-1].split('–')[0]}–{seed}"
+        else:
+            parts.append(str(seed))
+    return ", ".join(parts)
+
+
 def seeds_text(result: RunResult, runs: list[dict[str, Any]] | None = None) -> str:
+    """``n seeds (1–4)`` of an ensemble's finished runs (or of ``runs``)."""
     chosen = result.ok if runs is None else runs
-    return f"{len(chosen)} seeds ({', '.join(str(r['seed']) for r in chosen)})"
+    if not chosen:
+        return "no finished run"
+    return f"{len(chosen)} seeds ({seed_list([r['seed'] for r in chosen])})"
 
 
 def seconds(result: RunResult) -> float:
@@ -130,6 +148,7 @@ def spectrum_numbers(result: RunResult) -> dict[str, Any]:
     null_high = Estimate.of(result.values("analysis", "null_high_band_slope", runs))
     ratio = Estimate.of(result.values("analysis", "null_variance_ratio", runs))
     duration = Estimate.of(result.values("analysis", "spectrum_duration_s", runs)).mean
+    whole = Estimate.of(result.values("analysis", "spectrum_slope_all_bins", runs))
     notes = {r["analysis"].get("spectrum_note") for r in runs} - {None}
     return {
         "seeds": [r["seed"] for r in runs],
@@ -157,6 +176,8 @@ def spectrum_numbers(result: RunResult) -> dict[str, Any]:
         "null_high_band_slope_err": null_high.sem,
         "null_variance_ratio": ratio.mean,
         "null_variance_ratio_sem": ratio.sem,
+        "all_bins_slope": whole.mean,  # one line through every bin, as the paper fits
+        "all_bins_slope_err": whole.sem,
     }
 
 
