@@ -157,3 +157,19 @@ def test_a_refilled_run_is_steady_once_a_tenth_of_its_first_fill_has_left() -> N
     assert results["steady_window_s"][0] == pytest.approx(out[math.ceil(0.1 * fill) - 1])
     assert results["steady_window_s"][0] != results["discharge_window_s"][0]  # not 10 % of all
     assert results["steady_window_s"][1] == math.inf  # to the end
+
+
+def test_the_averaging_cut_off_follows_the_probe_window() -> None:
+    record = MemoryRecord(every=1000)
+    scene = granflow.load_scene(
+        "small_hopper",
+        [
+            "scene.steps=16000",
+            "observers.density.top=20",
+            "observers.density.n_avg=50",
+            "sources.refill.every=100",
+        ],
+    )
+    granflow.Simulation(scene, observers=[record]).run()
+    results = analyze(record).results
+    assert results["spectrum_cutoffs_hz"]["averaging"] == pytest.approx(1 / (50 * scene.dt))

@@ -301,11 +301,15 @@ def analyze(record: Record) -> Analysis:
     speeds = _probe_speeds(steady_frames, column)
     speed = float(speeds.mean()) if speeds.size else float("nan")
     r["probe_speed"] = speed
+    # the probe's own window (n_avg steps) sets the averaging cut-off; frames stand in for 100
+    n_avg = (
+        int(scene.get("observers", {}).get("density", {}).get("n_avg", 100)) if observed else 100
+    )
     spec_info, spec_arrays = _spectrum(
         t_density[steady],
         probe[steady] if len(probe) else probe,
         speeds,
-        100,
+        n_avg,
         dt,
         int(scene["scene"].get("seed", 0)),
     )

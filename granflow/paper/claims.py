@@ -18,6 +18,7 @@ from .numbers import (
     agree,
     claim_numbers,
     flowing,
+    high_band,
     jammed,
     number,
     relative_variance,
@@ -238,7 +239,7 @@ def friction_claims(done: Reproduction, add: Any) -> None:
         return
     base = runs["fig3"]
     base_var = relative_variance(base, flowing(base))
-    base_high = Estimate.of(base.values("analysis", "high_band_slope", flowing(base)))
+    base_high = high_band(base, "high_band_slope", flowing(base))
     for labels, claim in (
         (
             ["fig3_no_friction"],
@@ -256,7 +257,7 @@ def friction_claims(done: Reproduction, add: Any) -> None:
         for label in present:
             r = runs[label]
             var = relative_variance(r, flowing(r))
-            high = Estimate.of(r.values("analysis", "high_band_slope", flowing(r)))
+            high = high_band(r, "high_band_slope", flowing(r))
             parts.append(
                 f"{label} ({seeds_text(r, flowing(r))}, {seconds(r):.0f} s): probe variance/mean "
                 f"{var.text()}, high-band slope {high.text()}"
@@ -282,7 +283,7 @@ def dt_claim(done: Reproduction, add: Any) -> None:
     parts, highs = [], []
     for label in present:
         r = runs[label]
-        high = Estimate.of(r.values("analysis", "high_band_slope", flowing(r)))
+        high = high_band(r, "high_band_slope", flowing(r))
         highs.append(high)
         dt = r.ok[0]["summary"]["dt"] if r.ok else None
         parts.append(

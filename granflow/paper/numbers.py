@@ -16,6 +16,7 @@ import numpy as np
 from .runs import Reproduction, RunResult
 
 AGREE_SIGMAS = 2.0  # two numbers agree when they differ by less than this many errors
+HIGH_BAND_MIN_RATIO = 2.0  # a high-band slope needs a band of a factor 2 in frequency or more
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,18 @@ def relative_variance(result: RunResult, runs: list[dict[str, Any]] | None = Non
     return Estimate.of([v / m for v, m in pairs if number(v) and number(m) and m > 0])
 
 
+def high_band(result: RunResult, key: str, runs: list[dict[str, Any]]) -> Estimate:
+    """``key`` (the data's or the null model's high-band slope) over the runs whose band
+    above the transit frequency spans ``HIGH_BAND_MIN_RATIO`` or more: a faster flow, or a
+    coarser dt with its lower Nyquist frequency, can leave a sliver too narrow for a slope."""
+    wide = [
+        r
+        for r in runs
+        if (band := r["analysis"].get("high_band_hz")) and band[1] >= HIGH_BAND_MIN_RATIO * band[0]
+    ]
+    return Estimate.of(result.values("analysis", key, wide))
+
+
 def jammed(result: RunResult) -> list[dict[str, Any]]:
     """The runs of an ensemble that ended jammed (no discharge for ``JAM_AFTER`` s)."""
     return [
@@ -144,8 +157,8 @@ def spectrum_numbers(result: RunResult) -> dict[str, Any]:
     parts = [e for e in (low.sem, band_err) if e is not None]
     bands = [r["analysis"].get("spectrum_band_hz") for r in measured]
     highs = [r["analysis"].get("high_band_hz") for r in runs if r["analysis"].get("high_band_hz")]
-    high = Estimate.of(result.values("analysis", "high_band_slope", runs))
-    null_high = Estimate.of(result.values("analysis", "null_high_band_slope", runs))
+    high = high_band(result, "high_band_slope", runs)
+    null_high = high_band(result, "null_high_band_slope", runs)
     ratio = Estimate.of(result.values("analysis", "null_variance_ratio", runs))
     duration = Estimate.of(result.values("analysis", "spectrum_duration_s", runs)).mean
     whole = Estimate.of(result.values("analysis", "spectrum_slope_all_bins", runs))

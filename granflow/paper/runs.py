@@ -54,7 +54,7 @@ class Ensemble:
             analyze=True,
             remaining_at=() if quick else self.remaining_at,
             description=self.notes,
-            fixed={**self.set, **observers},
+            fixed={**observers, **self.set},  # an ensemble's own set refines the observers
             unset=self.unset + quick_unset,
         )
 
@@ -109,11 +109,21 @@ ENSEMBLES = [
         seconds=VARIANT_SECONDS,
         notes="no tangential force against the walls",
     ),
+    # another dt keeps the density window at the paper's 100 x 2e-4 s = 0.02 s, so that the
+    # measurement's filter stays the same and only the dynamics could change
     Ensemble(
-        "fig3_dt1e-4", "fig3", set={"scene.dt": 1e-4}, seconds=VARIANT_SECONDS, notes="dt = 1e-4"
+        "fig3_dt1e-4",
+        "fig3",
+        set={"scene.dt": 1e-4, "observers.density.n_avg": 200},
+        seconds=VARIANT_SECONDS,
+        notes="dt = 1e-4, density windows of 200 steps",
     ),
     Ensemble(
-        "fig3_dt4e-4", "fig3", set={"scene.dt": 4e-4}, seconds=VARIANT_SECONDS, notes="dt = 4e-4"
+        "fig3_dt4e-4",
+        "fig3",
+        set={"scene.dt": 4e-4, "observers.density.n_avg": 50},
+        seconds=VARIANT_SECONDS,
+        notes="dt = 4e-4, density windows of 50 steps",
     ),
     Ensemble("fig4", "fig4"),
 ]
