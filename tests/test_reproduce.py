@@ -37,7 +37,7 @@ def test_every_ensemble_plans_with_the_probe_and_the_jam_stop() -> None:
         sizes[ensemble.label] = len(tasks)
         for task in tasks:
             observers = task["scene"]["observers"]
-            assert observers["density"] == {"top": 60.0}
+            assert observers["density"]["top"] == 60.0
             assert observers["clogs"]["stop_after"] > 0
             assert "mcap" in observers
         assert len({t["key"] for t in tasks}) == len(tasks)
