@@ -74,8 +74,24 @@ class Ensemble:
         return max(1, round((self.seconds or 0.0) / dt))
 
 
-SPECTRUM_SECONDS = 340.0  # a steady probe series of about 335 s: one decade below transit
 VARIANT_SECONDS = 60.0
+
+
+def _dt_ensemble(label: str, dt: float) -> Ensemble:
+    """fig3 at another dt for 60 s, its density window kept at the paper's 100 x 2e-4 s =
+    0.02 s, so that the measurement's filter stays the same and only the dynamics could
+    change."""
+    n_avg = round(100 * 2e-4 / dt)
+    return Ensemble(
+        label,
+        "fig3",
+        set={"scene.dt": dt, "observers.density.n_avg": n_avg},
+        seconds=VARIANT_SECONDS,
+        notes=f"dt = {dt:g}, density windows of {n_avg} steps",
+    )
+
+
+SPECTRUM_SECONDS = 340.0  # a steady probe series of about 335 s: one decade below transit
 ENSEMBLES = [
     Ensemble("fig1", "fig1", seeds=tuple(range(1, 9)), remaining_at=(100_000,)),
     Ensemble("fig2", "fig2"),
@@ -109,22 +125,8 @@ ENSEMBLES = [
         seconds=VARIANT_SECONDS,
         notes="no tangential force against the walls",
     ),
-    # another dt keeps the density window at the paper's 100 x 2e-4 s = 0.02 s, so that the
-    # measurement's filter stays the same and only the dynamics could change
-    Ensemble(
-        "fig3_dt1e-4",
-        "fig3",
-        set={"scene.dt": 1e-4, "observers.density.n_avg": 200},
-        seconds=VARIANT_SECONDS,
-        notes="dt = 1e-4, density windows of 200 steps",
-    ),
-    Ensemble(
-        "fig3_dt4e-4",
-        "fig3",
-        set={"scene.dt": 4e-4, "observers.density.n_avg": 50},
-        seconds=VARIANT_SECONDS,
-        notes="dt = 4e-4, density windows of 50 steps",
-    ),
+    _dt_ensemble("fig3_dt1e-4", 1e-4),
+    _dt_ensemble("fig3_dt4e-4", 4e-4),
     Ensemble("fig4", "fig4"),
 ]
 STUDIES = ("waves", "beverloo")  # built-in studies whose tables the claims read
