@@ -24,6 +24,7 @@ from scipy.special import polygamma
 from .density import BOX, N_AVG, BoxGrid, DensitySeries, WindowMean
 
 _PAIRS_PER_CHUNK = 1 << 21
+PAPER_SLOPE = (-2.7, 0.2)  # Ristow & Herrmann's Fig. 3: the probe spectrum's slope and error
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from ..analysis.spectrum import PAPER_SLOPE
 from ..io import write_json
 from ..record.jsonable import jsonable
 from .numbers import (
@@ -28,7 +29,6 @@ from .numbers import (
 )
 from .runs import JAM_AFTER, Reproduction
 
-PAPER_SLOPE = (-2.7, 0.2)  # Fig. 3: the probe spectrum's slope
 PAPER_FIG4_REMAINING = 314  # Fig. 4: particles left at theta = 150 degrees
 
 

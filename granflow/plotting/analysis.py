@@ -9,6 +9,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..analysis.spectrum import PAPER_SLOPE
 from .base import hopper_panel, pyplot
 
 plt = pyplot()
@@ -114,8 +115,8 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
             ax.axvspan(*band, color="tab:red", alpha=0.08, label="band below the cut-offs")
         # the paper's slope, through the middle of the measured spectrum, for the eye
         mid = len(f_data) // 2
-        ref = p_data[mid] * (f_data / f_data[mid]) ** -2.7
-        ax.loglog(f_data, ref, "k:", lw=0.8, label="the paper's slope -2.7")
+        ref = p_data[mid] * (f_data / f_data[mid]) ** PAPER_SLOPE[0]
+        ax.loglog(f_data, ref, "k:", lw=0.8, label=f"the paper's slope {PAPER_SLOPE[0]}")
         cut = r.get("spectrum_cutoffs_hz") or {}
         for name, value in (
             ("box transit", cut.get("box_crossing")),

@@ -8,11 +8,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..analysis.spectrum import PAPER_SLOPE
 from .base import pyplot
 from .snapshots import snapshot_figure
 
 plt = pyplot()
-PAPER_SLOPE = -2.7  # Fig. 3
 
 
 class RunResult(Protocol):
@@ -129,10 +129,10 @@ def ensemble_spectrum(result: RunResult, numbers: dict[str, Any], path: Path) ->
         anchor = float(np.interp(np.log10(mid), np.log10(grid), np.log10(mean)))
         ax.loglog(
             f,
-            10**anchor * (f / mid) ** PAPER_SLOPE,
+            10**anchor * (f / mid) ** PAPER_SLOPE[0],
             "k:",
             lw=0.8,
-            label=f"the paper's slope {PAPER_SLOPE}",
+            label=f"the paper's slope {PAPER_SLOPE[0]}",
         )
     ax.axvline(grid[-1], color="0.4", ls=":", lw=0.7)
     ax.text(grid[-1], mean.max() * 3, " Nyquist", fontsize=7, rotation=90, va="top", ha="right")
