@@ -2,6 +2,7 @@
 
     python benchmarks/step_census.py                       # fig1, fig1_10k, pile_100k
     python benchmarks/step_census.py --scene fig1 --steps 200 --markdown
+    python benchmarks/step_census.py --scene pile_100k --set numerics.dtype=float32
 
 For each scene (observers left out) it runs ``--warmup`` steps (by default 30,000 for fig1
 and fig1_10k, whose particles placed at random have landed by then, 200 for pile_100k),
@@ -171,10 +172,13 @@ WARMUP = {"fig1": 30_000, "fig1_10k": 30_000}  # until the poured particles have
 DEFAULT_WARMUP = 200
 
 
-def census(name: str, steps: int, warmup: int | None = None) -> dict[str, Any]:
-    """Timed throughput of ``steps`` steps of the built-in ``name`` after ``warmup`` steps,
-    then the counts per step of the ``steps`` steps that follow."""
-    scene = granflow.load_scene(name)
+def census(
+    name: str, steps: int, warmup: int | None = None, overrides: tuple[str, ...] = ()
+) -> dict[str, Any]:
+    """Timed throughput of ``steps`` steps of the built-in ``name`` (with ``overrides``,
+    ``key=value``) after ``warmup`` steps, then the counts per step of the ``steps`` steps
+    that follow."""
+    scene = granflow.load_scene(name, list(overrides))
     scene.data["observers"] = {}
     sim = granflow.Simulation(scene)
     sim.run(WARMUP.get(name, DEFAULT_WARMUP) if warmup is None else warmup)
@@ -230,13 +234,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--warmup", type=int, help="steps first (default: per scene)")
     parser.add_argument("--markdown", action="store_true", help="print tables for the docs")
+    parser.add_argument(
+        "--set", action="append", default=[], help="scene override key=value (repeatable)"
+    )
     args = parser.parse_args(argv)
     big = bandwidth()
     t_call = call_time()
     print(", ".join(f"{k} (32 MiB): {v / 1e9:.2f} GB/s" for k, v in big.items()))
     print(f"one numpy call on 16 elements: {t_call * 1e6:.2f} us")
     rows = [
-        census(s, args.steps, args.warmup) for s in args.scene or ["fig1", "fig1_10k", "pile_100k"]
+        census(s, args.steps, args.warmup, tuple(args.set))
+        for s in args.scene or ["fig1", "fig1_10k", "pile_100k"]
     ]
     for row in rows:  # copy bandwidth on arrays the size of one contact array of the scene
         row["copy bandwidth at its size"] = bandwidth(max(row["contacts"] * 16 / 2**20, 0.0625))[

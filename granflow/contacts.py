@@ -9,6 +9,12 @@ declare. History is carried across rebuilds by sorted int64 pair keys and ``sear
 Every step the group fills the fields of ``ContactBatch`` for the whole list at once, with
 a 0/1 ``touch`` mask instead of compressing to touching pairs; force laws then add scalar
 normal (``fn``, repulsive > 0) and tangential (``ft``, along ``t = i n``) forces.
+
+A group works in one floating-point precision, ``dtype`` (``[numerics] dtype``): float64 by
+default, or float32 for the per-contact geometry, forces and history. Positions stay double:
+each pair's separation is taken in double and only then rounded, so single precision costs
+a relative 6e-8 on the separation, not on the positions (an overlap of 1e-3 d0 at 300 d0
+from the origin would otherwise be lost).
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from .cellgrid import StaticDiscGrid
 from .scatter import Incidence
 from .state import ParticleState
 
+PRECISIONS = ("float64", "float32")  # what ``[numerics] dtype`` may name
 _WALL_KEY = np.int64(1) << 31
 
 
@@ -46,23 +53,27 @@ class ContactBatch:
       ``d_i``, ``d_j``: diameters (a line wall's partner has the scene's d0);
       ``touch_t``: ``touch`` restricted to contacts with friction;
       ``fn``, ``ft``: the force accumulators laws add into; ``dt``: the time step;
-      ``history``: the per-contact columns the scene's force laws declared.
+      ``history``: the per-contact columns the scene's force laws declared;
+      ``real``, ``complex``: the group's precision (float64 and complex128 by default), the
+      dtype of every per-contact field and of ``scratch``'s arrays.
 
     The fields are refilled in place every step (work arrays of the list's length, made at
     each rebuild), so a law or observer that keeps one beyond the step must copy it; a law
     that needs room for its own intermediate results asks ``scratch``.
     """
 
-    def __init__(self, history_columns: tuple[str, ...], dt: float) -> None:
+    def __init__(self, history_columns: tuple[str, ...], dt: float, dtype: str = "float64") -> None:
         self.history_columns = history_columns
         self.dt = dt
+        self.real = np.dtype(dtype).type
+        self.complex = np.result_type(self.real, np.complex64).type
         self.history: dict[str, np.ndarray] = {}
         self.keys = np.empty(0, np.int64)
         self.friction: np.ndarray | None = None
         self._set_empty()
 
     def _set_empty(self) -> None:
-        empty = np.empty(0)
+        empty = np.empty(0, self.real)
         self.i = np.empty(0, np.intp)
         self.j = np.empty(0, np.intp)
         self.m_eff = empty
@@ -70,9 +81,9 @@ class ContactBatch:
         self.d_j = empty
         self.xi = empty  # geometry of the last update: none yet
         self.touch = np.empty(0, bool)
-        self.incidence = Incidence(np.empty(0, np.intp), None, 0)
+        self.incidence = Incidence(np.empty(0, np.intp), None, 0, self.complex)
         for name in self.history_columns:
-            self.history[name] = np.empty(0)
+            self.history[name] = empty
         self.size = 0
         self._work: dict[tuple[str, type], np.ndarray] = {}
 
@@ -93,7 +104,7 @@ class ContactBatch:
         if self.history_columns:
             assert keys is not None
             self._carry_history(keys)
-        self.incidence = Incidence(rows_i, rows_j, n_free)
+        self.incidence = Incidence(rows_i, rows_j, n_free, self.complex)
 
     def _carry_history(self, keys: np.ndarray) -> None:
         """History columns for the new list: old values where a pair key survives, else 0.
@@ -107,7 +118,7 @@ class ContactBatch:
             found = ref[where] == keys
             source = where[found] if by_key is None else by_key[where[found]]
         for name in self.history_columns:
-            new = np.zeros(len(keys))
+            new = np.zeros(len(keys), self.real)
             if found is not None:
                 new[found] = self.history[name][source]
             self.history[name] = new
@@ -119,23 +130,29 @@ class ContactBatch:
     def _restore_history(self, arrays: dict[str, np.ndarray]) -> None:
         self.keys = arrays["keys"].astype(np.int64)
         for name in self.history_columns:
-            self.history[name] = arrays[f"history.{name}"].astype(float).copy()
+            self.history[name] = arrays[f"history.{name}"].astype(self.real)
 
-    def scratch(self, name: str, dtype: type = np.float64) -> np.ndarray:
-        """A work array of the list's length, the same one for ``name`` at every step until
-        the next rebuild; its contents are whatever its last user left. Lets a force law
-        keep its intermediate results out of new arrays (at 10^5 contacts every new array
-        is a trip to memory); names are the caller's, prefixed with its own to stay apart."""
-        key = (name, dtype)
+    def scratch(self, name: str, dtype: type | None = None) -> np.ndarray:
+        """A work array of the list's length (of the group's ``real`` dtype unless said), the
+        same one for ``name`` at every step until the next rebuild; its contents are whatever
+        its last user left. Lets a force law keep its intermediate results out of new arrays
+        (at 10^5 contacts every new array is a trip to memory); names are the caller's,
+        prefixed with its own to stay apart."""
+        key = (name, self.real if dtype is None else dtype)
         buf = self._work.get(key)
         if buf is None:
-            buf = self._work[key] = np.empty(self.size, dtype)
+            buf = self._work[key] = np.empty(self.size, key[1])
         return buf
+
+    def _narrowed(self, wide: np.ndarray, name: str) -> np.ndarray:
+        """Where a double result is to be rounded to the group's precision: ``wide`` itself
+        in double (the operation then runs in place), else the work array ``name``."""
+        return wide if wide.dtype == self.complex else self.scratch(name, self.complex)
 
     def pair_forces(self) -> np.ndarray:
         """The force on each pair's first particle, (i ft - fn) n (complex), into the work
         array ``core.f`` (for a chunk of the list: ``granflow.threads``)."""
-        c = np.complex128
+        c = self.complex
         f = np.multiply(1j, self.ft, out=self.scratch("core.c1", c))
         np.subtract(f, self.fn, out=f)  # the product into another array, as in ``update``
         return np.multiply(f, self.n, out=self.scratch("core.f", c))
@@ -186,9 +203,14 @@ class PairContacts(ContactBatch):
     chunk_fields = ("i", "j", "sum_r", "m_eff", "d_i", "d_j")
 
     def __init__(
-        self, state: ParticleState, wall_friction: np.ndarray, history: tuple[str, ...], dt: float
+        self,
+        state: ParticleState,
+        wall_friction: np.ndarray,
+        history: tuple[str, ...],
+        dt: float,
+        dtype: str = "float64",
     ) -> None:
-        super().__init__(history, dt)
+        super().__init__(history, dt, dtype)
         w = state.n_walls
         self._wall_pos = state.pos_all[:w].copy()
         self._wall_dmax = float(state.diam_all[:w].max()) if w else 0.0
@@ -242,17 +264,20 @@ class PairContacts(ContactBatch):
         if sort is not None:
             i, j, is_free = i[sort], j[sort], is_free[sort]
             keys = None if keys is None else keys[sort]
-        d_all = state.diam_all
+        d_all, real = state.diam_all, self.real
         self.i, self.j = i, j
-        self.d_i, self.d_j = d_all[i], d_all[j]
-        self.sum_r = 0.5 * (self.d_i + self.d_j)
+        d_i, d_j = d_all[i], d_all[j]
+        self.sum_r = (0.5 * (d_i + d_j)).astype(real, copy=False)
+        self.d_i, self.d_j = d_i.astype(real, copy=False), d_j.astype(real, copy=False)
         m_i = state.mass[i - w]
         m_j = np.where(is_free, state.mass[np.maximum(j - w, 0)], 1.0)
-        self.m_eff = np.where(is_free, m_i * m_j / (m_i + m_j), m_i)  # walls: infinite mass
+        m_eff = np.where(is_free, m_i * m_j / (m_i + m_j), m_i)  # walls: infinite mass
+        self.m_eff = m_eff.astype(real, copy=False)
         if self._all_frictional:
             self.friction = None
         else:
-            self.friction = np.where(is_free, 1.0, self._wall_friction[np.minimum(j, w - 1)])
+            friction = np.where(is_free, 1.0, self._wall_friction[np.minimum(j, w - 1)])
+            self.friction = friction.astype(real, copy=False)
         self._adopt(keys, i - w, j - w, state.n)
 
     def list_arrays(self) -> dict[str, np.ndarray]:
@@ -266,18 +291,21 @@ class PairContacts(ContactBatch):
 
     def update(self, state: ParticleState) -> None:
         """Fill the geometry fields from the current positions and velocities (into the
-        group's work arrays: the same arithmetic, no new arrays)."""
+        group's work arrays: the same arithmetic, no new arrays). The gathers and the
+        differences are taken in double, then rounded to the group's precision."""
         pa, va = state.pos_all, state.vel_all
-        c = np.complex128
-        dr = _take(pa, self.j, self.scratch("core.dr", c))
-        np.subtract(dr, _take(pa, self.i, self.scratch("core.c1", c)), out=dr)
+        c, wide = self.complex, np.complex128
+        pj = _take(pa, self.j, self.scratch("core.dr", wide))
+        pi = _take(pa, self.i, self.scratch("core.c1", wide))
+        dr = np.subtract(pj, pi, out=self._narrowed(pj, "core.dr_narrow"))
         dist = np.abs(dr, out=self.scratch("core.dist"))  # never 0: refused at build
         xi = np.subtract(self.sum_r, dist, out=self.scratch("core.xi"))
         self.touch = np.greater(xi, 0.0, out=self.scratch("core.touch", np.bool_))
         self.xi = np.maximum(xi, 0.0, out=xi)
         self.n = np.divide(dr, dist, out=self.scratch("core.n", c))
-        dv = _take(va, self.i, self.scratch("core.c1", c))
-        np.subtract(dv, _take(va, self.j, self.scratch("core.c2", c)), out=dv)
+        vi = _take(va, self.i, self.scratch("core.c1", wide))
+        vj = _take(va, self.j, self.scratch("core.c2", wide))
+        dv = np.subtract(vi, vj, out=self._narrowed(vi, "core.dv_narrow"))
         conj = np.conjugate(self.n, out=self.scratch("core.c2", c))
         # never a complex product in place: numpy 2.4 rounds it otherwise for one element
         rel = np.multiply(dv, conj, out=self.scratch("core.rel", c))
@@ -288,7 +316,7 @@ class PairContacts(ContactBatch):
     def adopt_chunks(self) -> None:
         """Take as this group's fields the work arrays that ``update``, the force laws and
         ``finish`` filled chunk by chunk (``granflow.threads``)."""
-        c = np.complex128
+        c = self.complex
         self.xi, self.n = self.scratch("core.xi"), self.scratch("core.n", c)
         self.touch = self.scratch("core.touch", np.bool_)
         rel = self.scratch("core.rel", c)
@@ -309,8 +337,9 @@ class LineContacts(ContactBatch):
         d0: float,
         history: tuple[str, ...],
         dt: float,
+        dtype: str = "float64",
     ) -> None:
-        super().__init__(history, dt)
+        super().__init__(history, dt, dtype)
         self.set_segments(a, b, friction)
         self.d0 = d0
 
@@ -351,11 +380,13 @@ class LineContacts(ContactBatch):
         fi = i - state.n_walls
         self.i, self.seg = i, seg
         self.j = np.full(len(i), -1, np.intp)
-        self.d_i = state.diam[fi]
-        self.d_j = np.full(len(i), self.d0)
-        self.radius = 0.5 * self.d_i
-        self.m_eff = state.mass[fi]
-        self.friction = None if np.all(self.seg_friction > 0) else self.seg_friction[seg]
+        real = self.real
+        self.d_i = state.diam[fi].astype(real, copy=False)
+        self.d_j = np.full(len(i), self.d0, real)
+        self.radius = 0.5 * state.diam[fi]
+        self.m_eff = state.mass[fi].astype(real, copy=False)
+        friction = None if np.all(self.seg_friction > 0) else self.seg_friction[seg]
+        self.friction = None if friction is None else friction.astype(real, copy=False)
         self._adopt(keys, fi, None, state.n)
 
     def list_arrays(self) -> dict[str, np.ndarray]:
@@ -368,15 +399,18 @@ class LineContacts(ContactBatch):
         self._restore_history(arrays)
 
     def update(self, state: ParticleState) -> None:
+        """The geometry fields, worked in double (the group is small: particles beside a
+        line wall) and rounded to the group's precision."""
         p = state.pos_all[self.i]
         dr = self._closest(p, self.seg) - p
         dist = np.abs(dr)
         xi = self.radius - dist
         self.touch = xi > 0.0
-        self.xi = np.maximum(xi, 0.0)
+        self.xi = np.maximum(xi, 0.0).astype(self.real, copy=False)
         np.maximum(dist, 1e-300, out=dist)
-        self.n = dr / dist
-        rel = state.vel_all[self.i] * self.n.conj()
+        n = dr / dist
+        rel = (state.vel_all[self.i] * n.conj()).astype(self.complex, copy=False)
+        self.n = n.astype(self.complex, copy=False)
         self.vn = rel.real
         self.vt = rel.imag
         self._clear_derived()

@@ -19,9 +19,16 @@ except ImportError:  # pragma: no cover - depends on the SciPy build
 
 
 class Incidence:
-    """Sums complex pair values onto ``n_rows`` particles: +v at row i, -v at row j."""
+    """Sums complex pair values onto ``n_rows`` particles: +v at row i, -v at row j, in the
+    precision ``dtype`` (complex128 or complex64) of the values."""
 
-    def __init__(self, rows_i: np.ndarray, rows_j: np.ndarray | None, n_rows: int) -> None:
+    def __init__(
+        self,
+        rows_i: np.ndarray,
+        rows_j: np.ndarray | None,
+        n_rows: int,
+        dtype: type = np.complex128,
+    ) -> None:
         size = len(rows_i)
         self.shape = (int(n_rows), size)
         if rows_j is None:
@@ -35,8 +42,8 @@ class Incidence:
             indices = np.column_stack((rows_i, rows_j)).ravel()[keep]
             data = np.column_stack((np.ones(size), -np.ones(size))).ravel()[keep]
         self.indices = indices.astype(np.int32)
-        self.data = data.astype(np.complex128)
-        self._out = np.empty(self.shape[0], np.complex128)
+        self.data = data.astype(dtype)
+        self._out = np.empty(self.shape[0], dtype)
         self._matrix = (
             None
             if _csc_matvec is not None

@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .contacts import PRECISIONS
 from .errors import SceneError, require
 from .params import (
     ABSENT,
@@ -100,6 +101,11 @@ CORE: dict[str, dict[str, Param]] = {
         ),
     },
     "numerics": {
+        "dtype": Param(
+            one_of(*PRECISIONS),
+            "precision of the contact geometry, forces and history (positions stay double)",
+            default=ABSENT,
+        ),
         "threads": Param(
             integer(low=1),
             "threads that share the contact work of big groups (1: none; the bits are the same)",

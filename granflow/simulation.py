@@ -97,7 +97,11 @@ class Simulation:
         self.state, self.mean_diameter = built.state, built.mean_diameter
         self.force_laws = built.force_laws
         history = tuple(dict.fromkeys(c for law in self.force_laws for c in law.history))
-        self.pairs = PairContacts(self.state, self.walls.disc_friction, history, self.dt)
+        numerics = scene.table("numerics")
+        self.precision = str(numerics.get("dtype", "float64"))
+        self.pairs = PairContacts(
+            self.state, self.walls.disc_friction, history, self.dt, self.precision
+        )
         self.lines: LineContacts | None = None
         self._line_segments: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         if len(self.walls.seg_a):
@@ -123,7 +127,6 @@ class Simulation:
         for source in self.sources:
             source.bind(self)
         self.neighbours.invalidate()
-        numerics = scene.table("numerics")
         threads = int(numerics.get("threads", 1))
         self._pool = (
             ChunkPool(threads, int(numerics.get("thread_from", THREAD_FROM)))
@@ -173,7 +176,9 @@ class Simulation:
                 np.concatenate(parts) for parts in zip(*self._line_segments.values(), strict=True)
             )
             if self.lines is None:
-                self.lines = LineContacts(a, b, f, self.scene.d0, self._history, self.dt)
+                self.lines = LineContacts(
+                    a, b, f, self.scene.d0, self._history, self.dt, self.precision
+                )
             else:
                 self.lines.set_segments(a, b, f)
         self.neighbours.invalidate()

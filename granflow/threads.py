@@ -31,6 +31,7 @@ class ContactChunk(ContactBatch):
         self.group, self.a, self.b = group, a, b
         self.history_columns = group.history_columns
         self.dt = group.dt
+        self.real, self.complex = group.real, group.complex
         self.size = b - a
         self.keys = group.keys
         self.history = {name: col[a:b] for name, col in group.history.items()}
@@ -38,7 +39,7 @@ class ContactChunk(ContactBatch):
         for name in group.chunk_fields:  # type: ignore[attr-defined]
             setattr(self, name, getattr(group, name)[a:b])
 
-    def scratch(self, name: str, dtype: type = np.float64) -> np.ndarray:
+    def scratch(self, name: str, dtype: type | None = None) -> np.ndarray:
         return self.group.scratch(name, dtype)[self.a : self.b]
 
     def work(self, state: ParticleState, laws: Sequence[ForceLaw]) -> float:
@@ -79,7 +80,7 @@ class ChunkPool:
         pending = [self._pool.submit(chunk.work, state, laws) for chunk in chunks[1:]]
         peaks = [chunks[0].work(state, laws)] + [p.result() for p in pending]
         group.adopt_chunks()  # type: ignore[attr-defined]
-        return max(peaks), group.incidence.sum(group.scratch("core.f", np.complex128))
+        return max(peaks), group.incidence.sum(group.scratch("core.f", group.complex))
 
     def close(self) -> None:
         """Stop the threads."""
