@@ -1,0 +1,162 @@
+"""Single precision (``[numerics] dtype = "float32"``): which arrays it narrows, the physics
+it keeps (against double, with stated tolerances), and that runs stay reproducible."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import granflow
+from granflow.cli import main
+
+FLOAT32 = 'numerics.dtype="float32"'
+Y = 1e6
+
+
+def _simulation(name: str, *overrides: str) -> granflow.Simulation:
+    return granflow.Simulation(granflow.load_scene(name, list(overrides)))
+
+
+def test_float32_narrows_the_contacts_and_keeps_the_state_double() -> None:
+    sim = _simulation("small_hopper", FLOAT32)
+    sim.run(300)
+    pairs = sim.pairs
+    assert pairs.size
+    for field in ("xi", "fn", "ft", "vn", "vt", "m_eff", "sum_r"):
+        assert getattr(pairs, field).dtype == np.float32, field
+    assert pairs.n.dtype == np.complex64
+    assert pairs.history["delta_s"].dtype == np.float32
+    assert pairs.incidence.data.dtype == np.complex64
+    for column in (sim.state.pos, sim.state.vel, sim.state.acc):
+        assert column.dtype == np.complex128
+
+
+def test_float64_is_the_default() -> None:
+    sim = _simulation("small_hopper")
+    sim.run(100)
+    assert sim.pairs.xi.dtype == np.float64 and sim.pairs.n.dtype == np.complex128
+
+
+def _collision(dtype: str, steps_per_collision: float = 50.0) -> tuple[float, float]:
+    """(contact time, restitution) of two d0 discs head-on at 1 d0/s, elastic Hertz, far from
+    the origin (x = 300 d0) so that positions of double precision matter."""
+    v, m_eff = 1.0, 0.5
+    dt = 3.2181 * (m_eff / Y) ** 0.4 * v**-0.2 / steps_per_collision
+    gap, x0 = 5.5 * v * dt, 300.0
+    scene = granflow.Scene(
+        {
+            "scene": {"dt": dt, "steps": 1, "gravity": 0.0},
+            "particles": {
+                "positions": [[x0 - 0.5 - 0.5 * gap, 0.0], [x0 + 0.5 + 0.5 * gap, 0.0]],
+                "velocities": [[0.5 * v, 0.0], [-0.5 * v, 0.0]],
+            },
+            "forces": {"hertz": {"Y": Y}},
+            "numerics": {"dtype": dtype},
+            "stability": {"preflight": "off"},
+        }
+    )
+    sim = granflow.Simulation(scene)
+    s = sim.state
+    touching = 0
+    for _ in range(200):
+        sim.run(1)
+        touching += bool(1.0 - abs(complex(s.pos[1] - s.pos[0])) > 0)
+        if touching and 1.0 - abs(complex(s.pos[1] - s.pos[0])) <= 0:
+            break
+    return touching * dt, float((s.vel[1] - s.vel[0]).real) / v
+
+
+def test_float32_collision_matches_double() -> None:
+    """Contact time to one step, restitution to 1e-5: the overlap's rounding (6e-8 of d0
+    against a peak of 3.3e-3 d0) is far below the time step's error."""
+    t64, e64 = _collision("float64")
+    t32, e32 = _collision("float32")
+    assert e64 == pytest.approx(1.0, abs=1e-4)
+    assert e32 == pytest.approx(e64, abs=1e-5)
+    assert t32 == pytest.approx(t64, rel=1e-9)  # whole steps: the same count
+
+
+def _gas(dtype: str) -> tuple[float, float]:
+    """(initial, final) energy of 49 elastic Hertz discs in a line-wall box over 0.2 s."""
+    rng = np.random.default_rng(7)
+    centres = (np.arange(7) + 0.5) * (10.0 / 7) - 5.0
+    grid = np.array([(x, y) for x in centres for y in centres])
+    grid += rng.uniform(-0.1, 0.1, grid.shape) * 0.4
+    vel = rng.normal(0.0, 1.4, grid.shape)
+    corners = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
+    scene = granflow.Scene(
+        {
+            "scene": {"dt": 5e-5, "steps": 4000, "gravity": 0.0},
+            "particles": {"positions": grid.tolist(), "velocities": vel.tolist()},
+            "forces": {"hertz": {"Y": Y}},
+            "walls": {
+                "model": "line_wall",
+                "segments": [{"a": corners[k], "b": corners[(k + 1) % 4]} for k in range(4)],
+            },
+            "numerics": {"dtype": dtype},
+            "stability": {"preflight": "off"},
+        }
+    )
+    sim = granflow.Simulation(scene)
+
+    def energy() -> float:
+        s = sim.state
+        e = 0.5 * float(np.sum(s.mass * np.abs(s.vel) ** 2))
+        for group in sim.contact_groups:
+            if group.size:
+                e += 0.4 * Y * float(np.sum(group.xi.astype(float) ** 2.5))
+        return e
+
+    sim.start()
+    e0 = energy()
+    sim.run()
+    return e0, energy()
+
+
+def test_float32_conserves_energy_as_double_does() -> None:
+    """Velocity Verlet's own energy error at this dt is ~1e-4 over 0.2 s; single precision
+    in the contacts adds less than a tenth of it."""
+    e0, e64 = _gas("float64")
+    e0_32, e32 = _gas("float32")
+    assert e0_32 == pytest.approx(e0, rel=1e-6)
+    assert abs(e64 - e0) / e0 < 1e-3
+    assert abs(e32 - e64) / e0 < 1e-4
+
+
+def test_float32_runs_are_reproducible_and_resume_bit_for_bit() -> None:
+    straight = _simulation("small_hopper", FLOAT32, "sources.refill.every=50")
+    straight.run(3000)
+    blob = straight.checkpoint()
+    straight.run(3000)
+    resumed = granflow.Simulation.from_checkpoint(blob)
+    resumed.run(3000)
+    assert resumed.state_sha256() == straight.state_sha256()
+    again = _simulation("small_hopper", FLOAT32, "sources.refill.every=50")
+    again.run(6000)
+    assert again.state_sha256() == straight.state_sha256()
+    double = _simulation("small_hopper", "sources.refill.every=50")
+    double.run(6000)
+    assert double.state_sha256() != straight.state_sha256()
+
+
+def test_float32_threads_give_the_bits_of_one_thread() -> None:
+    one = _simulation("small_hopper", FLOAT32, "scene.steps=1500")
+    one.run()
+    two = _simulation(
+        "small_hopper", FLOAT32, "scene.steps=1500", "numerics.threads=2", "numerics.thread_from=1"
+    )
+    two.run()
+    assert one.state_sha256() == two.state_sha256()
+
+
+def test_float32_run_writes_its_summary_and_checkpoint(tmp_path: Path) -> None:
+    """The largest overlap, a float32 number, goes into JSON (summary and checkpoint)."""
+    out = tmp_path / "run"
+    code = main(["run", "fig1", "--steps", "6000", "--set", FLOAT32, "--out", str(out)])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert 0 < summary["max_overlap_ratio"] < 0.25
+    assert (out / "run.mcap").stat().st_size > 0
