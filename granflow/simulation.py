@@ -334,7 +334,7 @@ class Simulation:
                 for law in self.force_laws:
                     law.add_forces(group)
                 group.finish()
-                peak = group.xi.max()
+                peak = float(group.xi.max())  # a Python float whatever the precision
                 f = group.forces_on_particles()
             if peak > self._window_overlap:
                 self._window_overlap = peak
