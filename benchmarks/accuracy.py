@@ -15,7 +15,9 @@ Measured:
     its settled pile with the gate opened: discharge rate and packing fraction against dt
     (per integrator) and against the force model;
 (d) a Pareto table (cost per simulated second against error) in pareto.md and pareto.png,
-    and every number in accuracy.json.
+    and every number in accuracy.json;
+(e) single precision (``[numerics] dtype = "float32"``) beside double: velocity Verlet at
+    the dts of ``FLOAT32_DTS`` through (a) to (d), on the same front.
 
 Timings are wall-clock on whatever machine runs this; compare them only within one run.
 """
@@ -47,6 +49,12 @@ Y = 1e6
 HERTZ_TIME = 3.2181
 G_DAMPED = 0.1  # the dashpot's G = gamma (m_eff / Y)^(2/5) v^(-1/5) of case (a)
 INTEGRATORS = ("velocity_verlet", "semi_implicit_euler", "gear5")
+FLOAT32_DTS = [1e-4, 2e-4, 4e-4]  # velocity Verlet in single precision, case (e)
+
+
+def method(integrator: str, dtype: str) -> str:
+    """An integrator's name with its precision where that is not the default."""
+    return integrator if dtype == "float64" else f"{integrator} ({dtype})"
 
 
 # -- (a) two bodies ---------------------------------------------------------------------------
@@ -78,11 +86,16 @@ def reference_collision(gamma: float, m_eff: float, v: float) -> tuple[float, fl
 
 
 def simulated_collision(
-    integrator: str, steps_per_collision: float, gamma: float, v: float = 1.0
+    integrator: str,
+    steps_per_collision: float,
+    gamma: float,
+    v: float = 1.0,
+    dtype: str = "float64",
 ) -> tuple[float, float, float]:
-    """Two d0 discs (mass 1) meeting head-on at ``v``; returns (contact time, restitution,
-    dt). dt = elastic contact time / ``steps_per_collision``; the run starts 5.5 steps from
-    contact; contact begins and ends where the overlap changes sign, interpolated."""
+    """Two d0 discs (mass 1) meeting head-on at ``v`` in contact precision ``dtype``;
+    returns (contact time, restitution, dt). dt = elastic contact time /
+    ``steps_per_collision``; the run starts 5.5 steps from contact; contact begins and ends
+    where the overlap changes sign, interpolated."""
     m_eff = 0.5
     dt = HERTZ_TIME * (m_eff / Y) ** 0.4 * v**-0.2 / steps_per_collision
     gap = 5.5 * v * dt
@@ -98,6 +111,7 @@ def simulated_collision(
             },
             "forces": forces,
             "integrator": {"name": integrator},
+            "numerics": {"dtype": dtype},
             "stability": {"preflight": "off"},
         }
     )
@@ -122,20 +136,23 @@ def simulated_collision(
 
 
 def two_bodies(spcs: list[float]) -> list[dict[str, Any]]:
-    """Case (a): errors against steps per (elastic) collision, per integrator."""
+    """Case (a): errors against steps per (elastic) collision, per integrator, and for
+    velocity Verlet in single precision too."""
     m_eff, v = 0.5, 1.0
     scale = (m_eff / Y) ** 0.4 * v**-0.2
     gamma = G_DAMPED / scale
     t_el = reference_collision(0.0, m_eff, v)[0]  # 3.21807 scale: the 4-digit 3.2181 is 1e-5 off
     t_damped, e_damped = reference_collision(gamma, m_eff, v)
     rows = []
-    for integrator in INTEGRATORS:
+    methods = [(i, "float64") for i in INTEGRATORS] + [("velocity_verlet", "float32")]
+    for integrator, dtype in methods:
         for spc in spcs:
-            t_c, e, dt = simulated_collision(integrator, spc, 0.0, v)
-            t_d, e_d, _ = simulated_collision(integrator, spc, gamma, v)
+            t_c, e, dt = simulated_collision(integrator, spc, 0.0, v, dtype)
+            t_d, e_d, _ = simulated_collision(integrator, spc, gamma, v, dtype)
             rows.append(
                 {
                     "integrator": integrator,
+                    "dtype": dtype,
                     "steps_per_collision": spc,
                     "dt": dt,
                     "contact_time_error": t_c / t_el - 1.0,
@@ -149,8 +166,11 @@ def two_bodies(spcs: list[float]) -> list[dict[str, Any]]:
 
 
 # -- (b) elastic gas --------------------------------------------------------------------------
-def gas_scene(dt: float, integrator: str, n: int = 80, side: float = 12.0) -> granflow.Scene:
-    """The elastic gas of tests/test_physics.py: n d0 discs, Hertz only, v_rms = 2."""
+def gas_scene(
+    dt: float, integrator: str, n: int = 80, side: float = 12.0, dtype: str = "float64"
+) -> granflow.Scene:
+    """The elastic gas of tests/test_physics.py: n d0 discs, Hertz only, v_rms = 2, in
+    contact precision ``dtype``."""
     rng = np.random.default_rng(7)
     per_row = math.ceil(math.sqrt(n))
     pitch = side / per_row
@@ -171,6 +191,7 @@ def gas_scene(dt: float, integrator: str, n: int = 80, side: float = 12.0) -> gr
                 "segments": [{"a": corners[k], "b": corners[(k + 1) % 4]} for k in range(4)],
             },
             "integrator": {"name": integrator},
+            "numerics": {"dtype": dtype},
             "stability": {"preflight": "off"},
         }
     )
@@ -182,40 +203,43 @@ def total_energy(sim: granflow.Simulation) -> float:
     energy = 0.5 * float(np.sum(s.mass * np.abs(s.vel) ** 2))
     for group in sim.contact_groups:
         if group.size:
-            energy += 0.4 * Y * float(np.sum(group.xi**2.5))
+            energy += 0.4 * Y * float(np.sum(group.xi.astype(float) ** 2.5))
     return energy
 
 
-def elastic_gas(dts: list[float], seconds: float) -> list[dict[str, Any]]:
-    """Case (b): energy drift per unit time (and the largest excursion) against dt."""
+def elastic_gas(dts: list[float], seconds: float, float32_dts: list[float]) -> list[dict[str, Any]]:
+    """Case (b): energy drift per unit time (and the largest excursion) against dt; velocity
+    Verlet in single precision at ``float32_dts``."""
     rows = []
-    for integrator in INTEGRATORS:
-        for dt in dts:
-            sim = granflow.Simulation(gas_scene(dt, integrator))
-            sim.start()
-            e0 = total_energy(sim)
-            chunk = max(1, round(0.01 / dt))
-            worst, status = 0.0, "ok"
-            tick = time.perf_counter()
-            try:
-                while sim.time < seconds - 0.5 * dt:
-                    sim.run(min(chunk, round((seconds - sim.time) / dt)))
-                    worst = max(worst, abs(total_energy(sim) - e0) / e0)
-            except granflow.InstabilityError as exc:
-                status = f"unstable at step {exc.step}"
-            wall = time.perf_counter() - tick
-            drift = (total_energy(sim) - e0) / e0 / sim.time if status == "ok" else math.nan
-            rows.append(
-                {
-                    "integrator": integrator,
-                    "dt": dt,
-                    "steps_per_collision": sim.preflight.steps_per_collision,
-                    "status": status,
-                    "energy_drift_per_s": drift,
-                    "max_energy_error": worst if status == "ok" else math.nan,
-                    "wall_s_per_simulated_s": wall / max(sim.time, dt),
-                }
-            )
+    runs = [(i, "float64", dt) for i in INTEGRATORS for dt in dts]
+    runs += [("velocity_verlet", "float32", dt) for dt in float32_dts]
+    for integrator, dtype, dt in runs:
+        sim = granflow.Simulation(gas_scene(dt, integrator, dtype=dtype))
+        sim.start()
+        e0 = total_energy(sim)
+        chunk = max(1, round(0.01 / dt))
+        worst, status = 0.0, "ok"
+        tick = time.perf_counter()
+        try:
+            while sim.time < seconds - 0.5 * dt:
+                sim.run(min(chunk, round((seconds - sim.time) / dt)))
+                worst = max(worst, abs(total_energy(sim) - e0) / e0)
+        except granflow.InstabilityError as exc:
+            status = f"unstable at step {exc.step}"
+        wall = time.perf_counter() - tick
+        drift = (total_energy(sim) - e0) / e0 / sim.time if status == "ok" else math.nan
+        rows.append(
+            {
+                "integrator": integrator,
+                "dtype": dtype,
+                "dt": dt,
+                "steps_per_collision": sim.preflight.steps_per_collision,
+                "status": status,
+                "energy_drift_per_s": drift,
+                "max_energy_error": worst if status == "ok" else math.nan,
+                "wall_s_per_simulated_s": wall / max(sim.time, dt),
+            }
+        )
     return rows
 
 
@@ -229,6 +253,7 @@ class HopperRun:
     integrator: str
     model: str
     dt: float
+    dtype: str = "float64"  # contact precision
     status: str = "ok"
     discharge_rate: float = math.nan  # particles / s
     discharge_rate_err: float = math.nan
@@ -260,6 +285,7 @@ def hopper_run(
     model: str,
     dt: float,
     seconds: float,
+    dtype: str = "float64",
 ) -> HopperRun:
     """Open the settled pile's gate and run ``seconds``: discharge rate (least squares on the
     count after the first 40 %, which covers the start-up: the first particles need ~0.7 s
@@ -267,8 +293,10 @@ def hopper_run(
     inflated for their correlation) and packing fraction
     of the window 0.15 H to 0.45 H (H the pile's height; mean and standard error over
     samples every 0.05 s), with the wall time per simulated second."""
-    run = HopperRun(label, study, integrator, model, dt)
-    sim = hoppers.from_pile(pile, forces=hoppers.FORCE_MODELS[model], integrator=integrator, dt=dt)
+    run = HopperRun(label, study, integrator, model, dt, dtype)
+    sim = hoppers.from_pile(
+        pile, forces=hoppers.FORCE_MODELS[model], integrator=integrator, dt=dt, dtype=dtype
+    )
     hoppers.open_gate(sim)
     geometry = hoppers.Geometry.for_count(pile.n)
     height = float(sim.state.pos.imag.max())
@@ -314,17 +342,22 @@ def hopper_run(
 
 
 def hopper_study(
-    n: int, seconds: float, dts: dict[str, list[float]], models: list[str]
+    n: int,
+    seconds: float,
+    dts: dict[str, list[float]],
+    models: list[str],
+    float32_dts: list[float],
 ) -> list[HopperRun]:
-    """Case (c): every integrator at its dts (paper's model), every model with velocity
-    Verlet at 2e-4."""
+    """Case (c): every integrator at its dts (paper's model), velocity Verlet in single
+    precision at ``float32_dts``, every model with velocity Verlet at 2e-4."""
     pile = hoppers.settled_pile(n)
     runs = []
-    for integrator, values in dts.items():
-        for dt in values:
-            label = f"{integrator} dt={dt:g}"
-            runs.append(hopper_run(pile, label, "dt", integrator, "paper", dt, seconds))
-            print(f"  hopper {label}: {runs[-1].status}", flush=True)
+    plan = [(i, "float64", dt) for i, values in dts.items() for dt in values]
+    plan += [("velocity_verlet", "float32", dt) for dt in float32_dts]
+    for integrator, dtype, dt in plan:
+        label = f"{method(integrator, dtype)} dt={dt:g}"
+        runs.append(hopper_run(pile, label, "dt", integrator, "paper", dt, seconds, dtype))
+        print(f"  hopper {label}: {runs[-1].status}", flush=True)
     for model in models:
         label = f"{model} (velocity_verlet, dt=2e-4)"
         runs.append(hopper_run(pile, label, "model", "velocity_verlet", model, 2e-4, seconds))
@@ -363,12 +396,21 @@ def pareto_rows(
     t_ref, e_ref = reference_collision(gamma, m_eff, v)
     per_dt = [r for r in runs if r.study == "dt"]
     stable = [r for r in per_dt if r.status == "ok"]
-    ref = min(stable, key=lambda r: (r.dt, r.integrator != "velocity_verlet")) if stable else None
+
+    def rank(r: HopperRun) -> tuple[float, bool, bool]:
+        return r.dt, r.dtype != "float64", r.integrator != "velocity_verlet"
+
+    ref = min(stable, key=rank) if stable else None
     rows = []
     for r in per_dt:
         spc = t_el / r.dt
-        t_d, e_d, _ = simulated_collision(r.integrator, spc, gamma, v)
-        match = [g for g in gas if g["integrator"] == r.integrator and math.isclose(g["dt"], r.dt)]
+        t_d, e_d, _ = simulated_collision(r.integrator, spc, gamma, v, r.dtype)
+        match = [
+            g
+            for g in gas
+            if (g["integrator"], g["dtype"]) == (r.integrator, r.dtype)
+            and math.isclose(g["dt"], r.dt)
+        ]
         drift = match[0]["energy_drift_per_s"] if match else math.nan
         energy = match[0]["max_energy_error"] if match else math.nan
         collision = max(abs(t_d / t_ref - 1.0), abs(e_d - e_ref))
@@ -381,6 +423,7 @@ def pareto_rows(
         rows.append(
             {
                 "integrator": r.integrator,
+                "dtype": r.dtype,
                 "dt": r.dt,
                 "steps_per_collision": spc,
                 "status": r.status,
@@ -432,7 +475,8 @@ def write_markdown(
         f"|E − E0|/E0 of the elastic gas over {meta['gas_seconds']:g} s at the same dt. "
         "Error: the larger of the two; **bold**: on the Pareto front of cost against error. "
         "Discharge rate and packing fraction (window 0.15 H to 0.45 H) of the same hopper "
-        "run, ± one standard error; deviation against the finest stable run (*ref*).",
+        "run, ± one standard error; deviation against the finest stable run (*ref*). "
+        '(float32): `[numerics] dtype = "float32"`, the contacts in single precision.',
         "",
         "| integrator | dt | steps/collision | cost (s/s) | µs/particle-step | collision error "
         "| gas error | energy drift /s | discharge rate (1/s) | rate deviation "
@@ -440,7 +484,8 @@ def write_markdown(
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in sorted(pareto, key=lambda r: (r["cost_wall_s_per_sim_s"], r["integrator"])):
-        name = f"**{r['integrator']}**" if r["pareto"] else r["integrator"]
+        label = method(r["integrator"], r["dtype"])
+        name = f"**{label}**" if r["pareto"] else label
         if r["reference"]:
             name += " *ref*"
         if r["status"] != "ok":
@@ -492,7 +537,7 @@ def write_markdown(
     ]
     for r in two:
         out.append(
-            f"| {r['integrator']} | {r['steps_per_collision']:g} | "
+            f"| {method(r['integrator'], r['dtype'])} | {r['steps_per_collision']:g} | "
             f"{fmt(r['contact_time_error'], '+.2e')} | "
             f"{fmt(r['elastic_restitution_error'], '+.2e')} | "
             f"{fmt(r['damped_contact_time_error'], '+.2e')} | "
@@ -508,7 +553,8 @@ def write_markdown(
     for r in gas:
         status = "" if r["status"] == "ok" else f" ({r['status']})"
         out.append(
-            f"| {r['integrator']} | {r['dt']:g} | {fmt(r['steps_per_collision'], '.1f')} | "
+            f"| {method(r['integrator'], r['dtype'])} | {r['dt']:g} | "
+            f"{fmt(r['steps_per_collision'], '.1f')} | "
             f"{fmt(r['energy_drift_per_s'], '+.2e')}{status} | {fmt(r['max_energy_error'], '.2e')}"
             f" | {fmt(r['wall_s_per_simulated_s'])} |"
         )
@@ -526,41 +572,46 @@ def write_plot(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colours = dict(zip(INTEGRATORS, ("C0", "C1", "C2"), strict=True))
+    methods = [(i, "float64") for i in INTEGRATORS] + [("velocity_verlet", "float32")]
+    colours = dict(zip(methods, ("C0", "C1", "C2", "C3"), strict=True))
+
+    def of(rows: list[dict[str, Any]], key: tuple[str, str]) -> list[dict[str, Any]]:
+        return [r for r in rows if (r["integrator"], r["dtype"]) == key]
+
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
     ax = axes[0]
-    for integ in INTEGRATORS:
-        rows = [r for r in two if r["integrator"] == integ]
+    for integ in methods:
+        rows = of(two, integ)
         x = [r["steps_per_collision"] for r in rows]
         ax.loglog(
             x,
             [abs(r["contact_time_error"]) + 1e-16 for r in rows],
             "o-",
             c=colours[integ],
-            label=f"{integ}: t_c",
+            label=f"{method(*integ)}: t_c",
         )
         ax.loglog(
             x,
             [abs(r["damped_restitution_error"]) + 1e-16 for r in rows],
             "s--",
             c=colours[integ],
-            label=f"{integ}: e (G={G_DAMPED})",
+            label=f"{method(*integ)}: e (G={G_DAMPED})",
         )
     ax.set_xlabel("steps per collision")
     ax.set_ylabel("|relative error|")
     ax.set_title("(a) two bodies, head-on")
     ax.legend(fontsize=7)
     ax = axes[1]
-    for integ in INTEGRATORS:
-        rows = [r for r in gas if r["integrator"] == integ and r["status"] == "ok"]
+    for integ in methods:
+        rows = [r for r in of(gas, integ) if r["status"] == "ok"]
         ax.loglog(
             [r["dt"] for r in rows],
             [abs(r["energy_drift_per_s"]) + 1e-16 for r in rows],
             "o-",
             c=colours[integ],
-            label=integ,
+            label=method(*integ),
         )
-        bad = [r for r in gas if r["integrator"] == integ and r["status"] != "ok"]
+        bad = [r for r in of(gas, integ) if r["status"] != "ok"]
         for r in bad:
             ax.axvline(r["dt"], c=colours[integ], ls=":", lw=1)
     ax.set_xlabel("dt (s)")
@@ -568,14 +619,14 @@ def write_plot(
     ax.set_title("(b) elastic gas (dotted: unstable)")
     ax.legend(fontsize=7)
     ax = axes[2]
-    for integ in INTEGRATORS:
-        rows = [r for r in pareto if r["integrator"] == integ and r["status"] == "ok"]
+    for integ in methods:
+        rows = [r for r in of(pareto, integ) if r["status"] == "ok"]
         ax.loglog(
             [r["cost_wall_s_per_sim_s"] for r in rows],
             [r["collision_error"] for r in rows],
             "o",
             c=colours[integ],
-            label=integ,
+            label=method(*integ),
         )
         for r in rows:
             ax.annotate(
@@ -632,9 +683,10 @@ def main(argv: list[str] | None = None) -> int:
     print("(a) two bodies", flush=True)
     two = two_bodies(spcs)
     print("(b) elastic gas", flush=True)
-    gas = elastic_gas(gas_dts, gas_seconds)
+    float32_dts = [2e-4] if quick else FLOAT32_DTS
+    gas = elastic_gas(gas_dts, gas_seconds, [1e-4] if quick else FLOAT32_DTS)
     print(f"(c) hopper, N = {hopper_n}", flush=True)
-    runs = hopper_study(hopper_n, hopper_seconds, dts, models)
+    runs = hopper_study(hopper_n, hopper_seconds, dts, models, float32_dts)
     print("(d) Pareto", flush=True)
     pareto = pareto_rows(runs, gas)
     meta = {

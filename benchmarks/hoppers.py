@@ -494,9 +494,11 @@ def from_pile(
     dt: float | None = None,
     observers: dict[str, dict[str, Any]] | None = None,
     plugins: granflow.PluginManager | None = None,
+    dtype: str = "float64",
 ) -> granflow.Simulation:
     """A simulation continuing from ``pile`` (settled or flowing), with another force model,
-    integrator, time step or observers (``plugins``: a manager knowing extra plugins).
+    integrator, time step, observers or contact precision ``dtype`` (``plugins``: a
+    manager knowing extra plugins).
 
     The paper's model with velocity Verlet resumes the checkpoint exactly. Any other choice
     starts a new scene from the pile's positions, velocities and diameters (same walls, as
@@ -505,7 +507,7 @@ def from_pile(
     """
     sim = granflow.Simulation.from_checkpoint(pile.blob)
     same = (forces is None or forces == PAPER_FORCES) and integrator == "velocity_verlet"
-    if not same or dt is not None or observers:
+    if not same or dt is not None or observers or dtype != "float64":
         data = copy.deepcopy(sim.scene.data)
         ids, pos, vel, diam = sim.state.live()
         p = data["particles"]
@@ -519,6 +521,8 @@ def from_pile(
             data["sources"]["outlet"]["opens_at"] = 3.0e9 * dt
         if observers:
             data["observers"] = copy.deepcopy(observers)
+        if dtype != "float64":
+            data.setdefault("numerics", {})["dtype"] = dtype
         sim = granflow.Simulation(granflow.Scene(data), plugins)
     if pile.flowing:
         open_gate(sim)  # a new scene has its gate again

@@ -188,11 +188,15 @@ def grows(sc: granflow.Scene, steps: int = 1200) -> bool:
     return bool(a.max() > 0.5 * PRELOAD or a[-quarter:].max() > 1.5 * a[:quarter].max())
 
 
-def measured_limit(integrator: str, lo: float = 0.05, hi: float = 3.0) -> float:
-    """Largest omega dt (within 1 %) at which the oscillator does not grow."""
+def measured_limit(
+    integrator: str, lo: float = 0.05, hi: float = 3.0, dtype: str = "float64"
+) -> float:
+    """Largest omega dt (within 1 %) at which the oscillator does not grow, its contacts in
+    precision ``dtype``."""
     while hi - lo > 0.01 * lo:
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if grows(oscillator(integrator, mid)) else (mid, hi)
+        sc = oscillator(integrator, mid, numerics={"dtype": dtype})
+        lo, hi = (lo, mid) if grows(sc) else (mid, hi)
     return lo
 
 
@@ -402,16 +406,20 @@ def test_no_damping_is_elastic() -> None:
     assert v == pytest.approx(1.0, abs=1e-3)
 
 
-def resting_disc(integrator: str, gamma_dt: float, dt: float = 2e-4) -> granflow.Scene:
+def resting_disc(
+    integrator: str, gamma_dt: float, dt: float = 2e-4, dtype: str = "float64"
+) -> granflow.Scene:
     """A d0 disc on a floor line wall under gravity, soft Hooke spring (k = 100: static
     overlap 0.1 d0, omega dt = 2e-3) and a dashpot of gamma = gamma_dt / dt: one contact,
-    always shut, whose velocity decays at rate gamma. Displaced by 1e-4 d0."""
+    always shut, whose velocity decays at rate gamma. Displaced by 1e-4 d0; the contact in
+    precision ``dtype``."""
     return scene(
         scene={"dt": dt},
         walls={"model": "line_wall", "segments": [{"a": [-5.0, 0.0], "b": [5.0, 0.0]}]},
         particles={"positions": [[0.0, 0.4 + START]]},
         forces={"hooke": {"k": 100.0}, "normal_dashpot": {"gamma": gamma_dt / dt}},
         integrator={"name": integrator},
+        numerics={"dtype": dtype},
         stability={"preflight": "off", "check_every": 10**9},
     )
 
@@ -431,17 +439,19 @@ def grows_from(sc: granflow.Scene, rest: complex, steps: int = 1200) -> bool:
     return bool(arr.max() > 0.5 * PRELOAD or arr[-quarter:].max() > 1.5 * arr[:quarter].max())
 
 
-def damping_limit(integrator: str, contacts: int) -> float:
+def damping_limit(integrator: str, contacts: int, dtype: str = "float64") -> float:
     """Largest gamma dt (within 1 %) at which the damped disc does not grow: one contact
-    (``resting_disc``) or two (the oscillator, omega dt = 0.05, with a dashpot)."""
+    (``resting_disc``) or two (the oscillator, omega dt = 0.05, with a dashpot), in
+    precision ``dtype``."""
     lo, hi = 0.02, 4.0
     while hi - lo > 0.01 * lo:
         mid = 0.5 * (lo + hi)
         if contacts == 1:
-            unstable = grows_from(resting_disc(integrator, mid), 0.4j)
+            unstable = grows_from(resting_disc(integrator, mid, dtype=dtype), 0.4j)
         else:
             dt = 0.05 / math.sqrt(2e5)
-            sc = oscillator(integrator, 0.05, forces={"normal_dashpot": {"gamma": mid / dt}})
+            dashpot = {"normal_dashpot": {"gamma": mid / dt}}
+            sc = oscillator(integrator, 0.05, forces=dashpot, numerics={"dtype": dtype})
             unstable = grows(sc)
         lo, hi = (lo, mid) if unstable else (mid, hi)
     return lo
@@ -586,3 +596,14 @@ def test_particles_placed_overlapping(overlap: float) -> None:
     stored = 0.4 * 1e6 * overlap**2.5
     kinetic = 0.5 * float(np.sum(sim.state.mass * np.abs(sim.state.vel) ** 2))
     assert 0 < kinetic <= 1.01 * stored
+
+
+def test_single_precision_keeps_the_stability_limits() -> None:
+    """``[numerics] dtype = "float32"`` moves no limit of velocity Verlet beyond the 1 %
+    bisection: omega dt (undamped) and gamma dt with one and with two contacts."""
+    for double, single in (
+        (measured_limit("velocity_verlet"), measured_limit("velocity_verlet", dtype="float32")),
+        (damping_limit("velocity_verlet", 1), damping_limit("velocity_verlet", 1, "float32")),
+        (damping_limit("velocity_verlet", 2), damping_limit("velocity_verlet", 2, "float32")),
+    ):
+        assert single == pytest.approx(double, rel=0.02), (double, single)
