@@ -19,6 +19,7 @@ import pytest
 import granflow
 
 TINY = {
+    "fig1": [],
     "fig1_10k": ["particles.count=300", "hopper.outlet=8", "hopper.height=60"],
     "pile_100k": ["particles.count=2000"],
 }
@@ -56,6 +57,20 @@ def test_threads(benchmark: Any, tiny: bool, threads: int) -> None:
     extra = ("numerics.thread_from=1",) if tiny else ()
     sim = _simulation("pile_100k", tiny, (f"numerics.threads={threads}", *extra))
     _timed(benchmark, sim, 20 if tiny else 100, 20 if tiny else 200)
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+@pytest.mark.parametrize(
+    ("name", "warmup", "steps"),
+    [("fig1", 30_000, 5_000), ("fig1_10k", 30_000, 2_000), ("pile_100k", 100, 200)],
+)
+def test_precision(
+    benchmark: Any, tiny: bool, name: str, warmup: int, steps: int, dtype: str
+) -> None:
+    """Each benchmark scene with its contacts in double and in single precision
+    (``numerics.dtype``); what single precision costs in accuracy is in docs/pareto.md."""
+    sim = _simulation(name, tiny, (f'numerics.dtype="{dtype}"',))
+    _timed(benchmark, sim, 200 if tiny else warmup, 50 if tiny else steps)
 
 
 @pytest.mark.parametrize("sort_from", [1, 10**9], ids=["sorted", "unsorted"])
