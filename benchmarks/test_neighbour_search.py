@@ -7,7 +7,7 @@ The cell list bins the points into square cells of side r, sorts them by cell, p
 cell with itself and four of its neighbours through ``granflow.cellgrid.expand``, and keeps
 the pairs closer than r: about 7.6 candidates per point for 3 real pairs, each a few numpy
 passes. Both give the same set of pairs (asserted); which is faster is what this measures
-(docs/performance.md: the tree, by 1.3-1.5x from 10,000 points on).
+(docs/performance.md: the tree, by 1.25-1.3x from 10,000 points on).
 """
 
 from __future__ import annotations
