@@ -160,3 +160,36 @@ def test_float32_run_writes_its_summary_and_checkpoint(tmp_path: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert 0 < summary["max_overlap_ratio"] < 0.25
     assert (out / "run.mcap").stat().st_size > 0
+
+
+class WideLaw(granflow.ForceLaw):
+    """A user's law that puts its results in new float64 arrays (adding nothing)."""
+
+    phase = "tangential"
+
+    def add_forces(self, c: granflow.ContactBatch) -> None:
+        c.fn = c.fn.astype(np.float64) + np.zeros(len(c.fn))
+        c.ft = c.ft.astype(np.float64) - np.zeros(len(c.ft))
+
+
+class WidePlugin:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict[str, type]:
+        return {"wide": WideLaw}
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_law_that_returns_double_arrays_runs_in_float32(threads: int) -> None:
+    """The group takes a law's own fn and ft in its precision: the run is the one without
+    the law, bit for bit."""
+    manager = granflow.PluginManager()
+    manager.register(WidePlugin())
+    overrides = [FLOAT32, "scene.steps=1500", f"numerics.threads={threads}"]
+    overrides += ["numerics.thread_from=1"]
+    scene = granflow.load_scene("small_hopper", overrides)
+    scene.data["forces"]["wide"] = {}
+    with_law = granflow.Simulation(scene, manager)
+    with_law.run()
+    without = _simulation("small_hopper", *overrides)
+    without.run()
+    assert with_law.state_sha256() == without.state_sha256()
