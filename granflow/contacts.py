@@ -191,7 +191,13 @@ class ContactBatch:
         return self._touch_t
 
     def finish(self) -> None:
-        """Apply per-contact friction switches to the tangential force."""
+        """Take the accumulators in the group's precision (a law may have put its result in
+        an array of its own) and apply per-contact friction switches to the tangential
+        force."""
+        if self.fn.dtype != self.real:
+            self.fn = self.fn.astype(self.real)
+        if self.ft.dtype != self.real:
+            self.ft = self.ft.astype(self.real)
         if self.friction is not None:
             self.ft *= self.friction
 

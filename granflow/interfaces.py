@@ -31,6 +31,9 @@ class ForceLaw:
     normal force the others added), "tangential", and "tangential_cap" (such as a Coulomb
     criterion); within a phase, in the scene's order. ``history`` names
     per-contact columns the law needs; the engine allocates them only if some law asks.
+    The fields are in the group's precision (``contacts.real``: float32 where the scene sets
+    ``numerics.dtype``); ``contacts.scratch`` gives work arrays in it, and results a law puts
+    in arrays of its own are taken in it after the last law.
     """
 
     phase: ClassVar[str] = "normal"

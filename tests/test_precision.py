@@ -178,6 +178,7 @@ class WidePlugin:
         return {"wide": WideLaw}
 
 
+@pytest.mark.filterwarnings("ignore:the pre-flight cannot see")
 @pytest.mark.parametrize("threads", [1, 2])
 def test_a_law_that_returns_double_arrays_runs_in_float32(threads: int) -> None:
     """The group takes a law's own fn and ft in its precision: the run is the one without
