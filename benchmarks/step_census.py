@@ -8,7 +8,7 @@ For each scene (observers left out) it runs ``--warmup`` steps (by default 30,00
 and fig1_10k, whose particles placed at random have landed by then, 200 for pile_100k),
 times ``--steps`` steps, then counts ``--steps`` more with the state's arrays viewed as
 ``Counted``, an ndarray subclass that counts every ufunc call (operators included), gather
-(``np.take`` or a fancy index), ``fill`` and new array, with the bytes each reads and
+(``take`` or a fancy index), ``fill`` and new array, with the bytes each reads and
 writes; the engine's array constructors make Counted arrays while it counts, and the sparse
 scatter is counted by its own sizes (values, indices, pointers, result). Bytes moved are a streaming
 count: what a step would move between memory and the core if nothing stayed in a cache.
@@ -67,16 +67,14 @@ class Counted(np.ndarray):
             return out[0] if len(out) == 1 else out
         return result.view(Counted) if isinstance(result, np.ndarray) else result
 
-    def __array_function__(self, func: Any, types: Any, args: Any, kwargs: Any) -> Any:
-        if func is np.take:  # values, index, out=, mode=
-            CALLS["gather (np.take)"] += 1
-            values, index = args[0], args[1]
-            out = kwargs.get("out")
-            if out is None:
-                TOTALS["new arrays"] += 1
-                TOTALS["bytes allocated"] += len(index) * values.itemsize
-            TOTALS["bytes moved"] += 2 * len(index) * values.itemsize + _nbytes(index)
-        return super().__array_function__(func, types, args, kwargs)
+    def take(self, index: Any, axis: Any = None, out: Any = None, mode: str = "raise") -> Any:
+        """A gather (``np.take`` on a Counted array ends here too)."""
+        CALLS["gather (take)"] += 1
+        if out is None:
+            TOTALS["new arrays"] += 1
+            TOTALS["bytes allocated"] += len(index) * self.itemsize
+        TOTALS["bytes moved"] += 2 * len(index) * self.itemsize + _nbytes(index)
+        return super().take(index, axis=axis, out=out, mode=mode)
 
     def fill(self, value: Any) -> None:
         CALLS["fill"] += 1

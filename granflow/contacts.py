@@ -37,8 +37,8 @@ def _xy(z: np.ndarray) -> np.ndarray:
 def _take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
     """``values[index]`` into ``out``. The indices are valid, so ``mode="clip"`` changes
     nothing but the speed: with the default "raise" numpy buffers ``out`` (3.5x slower at
-    3e5 elements)."""
-    return np.take(values, index, out=out, mode="clip")
+    3e5 elements). The method, not ``np.take``: 0.6 us less a call at fig1's sizes."""
+    return values.take(index, out=out, mode="clip")
 
 
 class ContactBatch:
