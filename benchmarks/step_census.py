@@ -2,12 +2,13 @@
 
     python benchmarks/step_census.py                       # fig1, fig1_10k, pile_100k
     python benchmarks/step_census.py --scene fig1 --steps 200 --markdown
+    python benchmarks/step_census.py --scene pile_100k --set numerics.dtype=float32
 
 For each scene (observers left out) it runs ``--warmup`` steps (by default 30,000 for fig1
 and fig1_10k, whose particles placed at random have landed by then, 200 for pile_100k),
 times ``--steps`` steps, then counts ``--steps`` more with the state's arrays viewed as
 ``Counted``, an ndarray subclass that counts every ufunc call (operators included), gather
-(``np.take`` or a fancy index), ``fill`` and new array, with the bytes each reads and
+(``take`` or a fancy index), ``fill`` and new array, with the bytes each reads and
 writes; the engine's array constructors make Counted arrays while it counts, and the sparse
 scatter is counted by its own sizes (values, indices, pointers, result). Bytes moved are a streaming
 count: what a step would move between memory and the core if nothing stayed in a cache.
@@ -66,16 +67,14 @@ class Counted(np.ndarray):
             return out[0] if len(out) == 1 else out
         return result.view(Counted) if isinstance(result, np.ndarray) else result
 
-    def __array_function__(self, func: Any, types: Any, args: Any, kwargs: Any) -> Any:
-        if func is np.take:  # values, index, out=, mode=
-            CALLS["gather (np.take)"] += 1
-            values, index = args[0], args[1]
-            out = kwargs.get("out")
-            if out is None:
-                TOTALS["new arrays"] += 1
-                TOTALS["bytes allocated"] += len(index) * values.itemsize
-            TOTALS["bytes moved"] += 2 * len(index) * values.itemsize + _nbytes(index)
-        return super().__array_function__(func, types, args, kwargs)
+    def take(self, index: Any, axis: Any = None, out: Any = None, mode: str = "raise") -> Any:
+        """A gather (``np.take`` on a Counted array ends here too)."""
+        CALLS["gather (take)"] += 1
+        if out is None:
+            TOTALS["new arrays"] += 1
+            TOTALS["bytes allocated"] += len(index) * self.itemsize
+        TOTALS["bytes moved"] += 2 * len(index) * self.itemsize + _nbytes(index)
+        return super().take(index, axis=axis, out=out, mode=mode)
 
     def fill(self, value: Any) -> None:
         CALLS["fill"] += 1
@@ -171,10 +170,13 @@ WARMUP = {"fig1": 30_000, "fig1_10k": 30_000}  # until the poured particles have
 DEFAULT_WARMUP = 200
 
 
-def census(name: str, steps: int, warmup: int | None = None) -> dict[str, Any]:
-    """Timed throughput of ``steps`` steps of the built-in ``name`` after ``warmup`` steps,
-    then the counts per step of the ``steps`` steps that follow."""
-    scene = granflow.load_scene(name)
+def census(
+    name: str, steps: int, warmup: int | None = None, overrides: tuple[str, ...] = ()
+) -> dict[str, Any]:
+    """Timed throughput of ``steps`` steps of the built-in ``name`` (with ``overrides``,
+    ``key=value``) after ``warmup`` steps, then the counts per step of the ``steps`` steps
+    that follow."""
+    scene = granflow.load_scene(name, list(overrides))
     scene.data["observers"] = {}
     sim = granflow.Simulation(scene)
     sim.run(WARMUP.get(name, DEFAULT_WARMUP) if warmup is None else warmup)
@@ -230,13 +232,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--warmup", type=int, help="steps first (default: per scene)")
     parser.add_argument("--markdown", action="store_true", help="print tables for the docs")
+    parser.add_argument(
+        "--set", action="append", default=[], help="scene override key=value (repeatable)"
+    )
     args = parser.parse_args(argv)
     big = bandwidth()
     t_call = call_time()
     print(", ".join(f"{k} (32 MiB): {v / 1e9:.2f} GB/s" for k, v in big.items()))
     print(f"one numpy call on 16 elements: {t_call * 1e6:.2f} us")
     rows = [
-        census(s, args.steps, args.warmup) for s in args.scene or ["fig1", "fig1_10k", "pile_100k"]
+        census(s, args.steps, args.warmup, tuple(args.set))
+        for s in args.scene or ["fig1", "fig1_10k", "pile_100k"]
     ]
     for row in rows:  # copy bandwidth on arrays the size of one contact array of the scene
         row["copy bandwidth at its size"] = bandwidth(max(row["contacts"] * 16 / 2**20, 0.0625))[
