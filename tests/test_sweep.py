@@ -165,8 +165,12 @@ def _toml(data: dict[str, Any]) -> str:
 def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", "--list"]) == 0
     listing = capsys.readouterr().out
-    for name in ("fig1_seeds", "beverloo", "friction", "dt_pareto", "waves", "unknowns", "fill"):
+    names = ("fig1_seeds", "beverloo", "friction", "dt_pareto", "waves", "unknowns", "fill")
+    for name in (*names, "precision"):
         assert name in listing
+    precision = plan(load_spec("precision"))
+    assert len(precision) == 32
+    assert {t["scene"]["numerics"]["dtype"] for t in precision} == {"float64", "float32"}
     waves = plan(load_spec("waves"))
     assert len(waves) == 16 and {t["scene"]["hopper"]["theta"] for t in waves} == {10, 30, 60, 90}
     bev = plan(load_spec("beverloo"))
