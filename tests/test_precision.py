@@ -194,3 +194,15 @@ def test_a_law_that_returns_double_arrays_runs_in_float32(threads: int) -> None:
     without = _simulation("small_hopper", *overrides)
     without.run()
     assert with_law.state_sha256() == without.state_sha256()
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_the_normal_has_the_bits_of_the_complex_division(dtype: str) -> None:
+    """The normal is computed as 1/|dr| times dr, which is how numpy divides a complex by a
+    real: the same bits as ``dr / |dr|`` in either precision."""
+    sim = _simulation("pile_100k", f'numerics.dtype="{dtype}"', "particles.count=2000")
+    sim.run(50)
+    pairs, pos = sim.pairs, sim.state.pos_all
+    dr = (pos[pairs.j] - pos[pairs.i]).astype(pairs.complex)
+    assert np.count_nonzero(pairs.touch) > 2000
+    assert np.array_equal(pairs.n, dr / np.abs(dr))
