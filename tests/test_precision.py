@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_physics import elastic_gas, total_energy
 
 import granflow
 from granflow.cli import main
@@ -80,50 +81,23 @@ def test_float32_collision_matches_double() -> None:
 
 
 def _gas(dtype: str) -> tuple[float, float]:
-    """(initial, final) energy of 49 elastic Hertz discs in a line-wall box over 0.2 s."""
-    rng = np.random.default_rng(7)
-    centres = (np.arange(7) + 0.5) * (10.0 / 7) - 5.0
-    grid = np.array([(x, y) for x in centres for y in centres])
-    grid += rng.uniform(-0.1, 0.1, grid.shape) * 0.4
-    vel = rng.normal(0.0, 1.4, grid.shape)
-    corners = [[-5.0, -5.0], [5.0, -5.0], [5.0, 5.0], [-5.0, 5.0]]
-    scene = granflow.Scene(
-        {
-            "scene": {"dt": 5e-5, "steps": 4000, "gravity": 0.0},
-            "particles": {"positions": grid.tolist(), "velocities": vel.tolist()},
-            "forces": {"hertz": {"Y": Y}},
-            "walls": {
-                "model": "line_wall",
-                "segments": [{"a": corners[k], "b": corners[(k + 1) % 4]} for k in range(4)],
-            },
-            "numerics": {"dtype": dtype},
-            "stability": {"preflight": "off"},
-        }
-    )
-    sim = granflow.Simulation(scene)
-
-    def energy() -> float:
-        s = sim.state
-        e = 0.5 * float(np.sum(s.mass * np.abs(s.vel) ** 2))
-        for group in sim.contact_groups:
-            if group.size:
-                e += 0.4 * Y * float(np.sum(group.xi.astype(float) ** 2.5))
-        return e
-
+    """(initial, final) energy of the elastic gas of test_physics (80 Hertz discs in a
+    line-wall box, dt = 2e-4) over 0.4 s, its contacts in precision ``dtype``."""
+    sim = granflow.Simulation(granflow.Scene({**elastic_gas().data, "numerics": {"dtype": dtype}}))
     sim.start()
-    e0 = energy()
-    sim.run()
-    return e0, energy()
+    e0 = total_energy(sim)
+    sim.run(2000)
+    return e0, total_energy(sim)
 
 
 def test_float32_conserves_energy_as_double_does() -> None:
-    """Velocity Verlet's own energy error at this dt is ~1e-4 over 0.2 s; single precision
-    in the contacts adds less than a tenth of it."""
+    """Over 0.4 s velocity Verlet's own energy error at this dt is 2.1e-5; single precision
+    in the contacts moves it by less than 1e-6 (measured: 9e-8)."""
     e0, e64 = _gas("float64")
     e0_32, e32 = _gas("float32")
     assert e0_32 == pytest.approx(e0, rel=1e-6)
-    assert abs(e64 - e0) / e0 < 1e-3
-    assert abs(e32 - e64) / e0 < 1e-4
+    assert abs(e64 - e0) / e0 < 1e-4
+    assert abs(e32 - e64) / e0 < 1e-6
 
 
 def test_float32_runs_are_reproducible_and_resume_bit_for_bit() -> None:
