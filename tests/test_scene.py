@@ -135,3 +135,54 @@ def test_the_skin_defaults_to_a_fifth_of_d0() -> None:
     scene = granflow.load_scene("two_discs", ["particles.diameter=0.001"])
     assert scene.table("neighbours")["skin"] == pytest.approx(2e-4)
     assert granflow.load_scene("fig1").table("neighbours")["skin"] == pytest.approx(0.2)
+
+
+def _segment_scene(segments: object) -> dict:
+    return {
+        "scene": {"dt": 1e-4, "steps": 10},
+        "walls": {"model": "line_wall", "segments": segments},
+        "particles": {"positions": [[0.0, 1.0]]},
+        "forces": {"hertz": {"Y": 1e6}},
+    }
+
+
+@pytest.mark.parametrize(
+    ("segments", "field", "reason"),
+    [
+        ([{"a": [float("nan"), 0.0], "b": [1.0, 0.0]}], "walls.segments[0].a[0]", "finite"),
+        (
+            [{"a": [0.0, 0.0], "b": [1.0, 0.0]}, {"a": [1.0], "b": [2.0, 0.0]}],
+            "walls.segments[1].a",
+            "2 entries",
+        ),
+        ([{"a": "0, 0", "b": [1.0, 0.0]}], "walls.segments[0].a", "list"),
+        ([{"a": [0.0, 0.0], "b": [1.0, "x"]}], "walls.segments[0].b[1]", "number"),
+        ([5], "walls.segments[0]", "table"),
+        (5, "walls.segments", "list"),
+        ([{"a": [0.0, 0.0]}], "walls.segments[0].b", "missing"),
+        (
+            [{"a": [0.0, 0.0], "b": [1.0, 0.0], "sides": [0.0, 1.0]}],
+            "walls.segments[0].sides",
+            "unknown key",
+        ),
+        (
+            [{"a": [0.0, 0.0], "b": [1.0, 0.0], "side": [0.0, 0.0]}],
+            "walls.segments[0].side",
+            "unit",
+        ),
+        ([{"a": [1.0, 1.0], "b": [1.0, 1.0]}], "walls.segments[0]", "coincide"),
+    ],
+)
+def test_wall_segments_are_declared_like_every_other_key(
+    segments: object, field: str, reason: str
+) -> None:
+    """A segment's coordinates are converted and checked when the scene is read, and the
+    error names the segment, its key and the entry."""
+    with pytest.raises(SceneError, match=reason) as caught:
+        granflow.Scene(_segment_scene(segments))
+    assert caught.value.field == field
+
+
+def test_wall_segments_convert_to_floats() -> None:
+    scene = granflow.Scene(_segment_scene([{"a": [0, 0], "b": [2, 0], "tag": "floor"}]))
+    assert scene.data["walls"]["segments"] == [{"a": [0.0, 0.0], "b": [2.0, 0.0], "tag": "floor"}]
