@@ -67,14 +67,8 @@ def wall_segments(scene: Scene, hopper: Hopper | None) -> list[Segment]:
     """The hopper's two walls and the scene's ``[[walls.segments]]``."""
     segments = hopper.segments() if hopper is not None else []
     for k, seg in enumerate(scene.table("walls").get("segments", [])):
-        field = f"walls.segments[{k}]"
-        try:
-            a, b = complex(*seg["a"]), complex(*seg["b"])
-            side = complex(*seg["side"]) if "side" in seg else None
-        except (KeyError, TypeError) as exc:
-            raise SceneError(field, seg, "needs a = [x, y], b = [x, y]") from exc
-        if a == b:
-            raise SceneError(field, seg, "a and b coincide")
+        side = complex(*seg["side"]) if "side" in seg else None  # checked by the scene
+        a, b = complex(*seg["a"]), complex(*seg["b"])
         segments.append(Segment(a, b, side, seg.get("tag", f"segment{k}")))
     return segments
 

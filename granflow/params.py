@@ -55,6 +55,26 @@ REQUIRED: Any = _Marker("required")  # a Param default: the value must be given
 ABSENT: Any = _Marker("optional")  # a Param default: the key may be left out
 
 
+class Invalid(ValueError):
+    """A refusal of one part of a nested value: where in it (``[2].a[0]``), the part, why.
+
+    Containers (``array_of``, ``table_of``) raise it so that the error names the entry
+    itself, ``walls.segments[2].a[0] = nan``, rather than the whole list."""
+
+    def __init__(self, where: str, value: Any, reason: str) -> None:
+        self.where, self.value, self.reason = where, value, reason
+        super().__init__(f"{where} = {value!r}: {reason}")
+
+    def inside(self, where: str) -> Invalid:
+        """The same refusal, one level further out (``where`` before the path so far)."""
+        return Invalid(where + self.where, self.value, self.reason)
+
+
+def _refusal(where: str, value: Any, exc: ValueError) -> Invalid:
+    """``exc`` raised for the part ``value`` at ``where``, as an ``Invalid``."""
+    return exc.inside(where) if isinstance(exc, Invalid) else Invalid(where, value, str(exc))
+
+
 class Converter:
     """Turns a given value into the declared type, or raises ValueError with the reason."""
 
@@ -208,7 +228,37 @@ class ArrayOf(Converter):
             try:
                 out.append(self.item(item))
             except ValueError as exc:
-                raise ValueError(f"entry {k} ({item!r}) {exc}") from None
+                raise _refusal(f"[{k}]", item, exc) from None
+        return out
+
+
+@dataclass(frozen=True)
+class TableOf(Converter):
+    """A table (dict) with declared keys, each converted by its ``Param``: an unknown key
+    or a missing required one is refused, naming it."""
+
+    params: tuple[tuple[str, Param], ...]
+
+    @property
+    def description(self) -> str:  # type: ignore[override]
+        keys = ", ".join(k if p.default is REQUIRED else f"{k}?" for k, p in self.params)
+        return f"table {{{keys}}}"
+
+    def __call__(self, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise ValueError(f"must be a {self.description}")
+        declared = dict(self.params)
+        out: dict[str, Any] = {}
+        for key, item in value.items():
+            if key not in declared:
+                raise Invalid(f".{key}", item, f"unknown key (valid: {', '.join(declared)})")
+            try:
+                out[key] = declared[key].convert(item)
+            except ValueError as exc:
+                raise _refusal(f".{key}", item, exc) from None
+        for key, param in declared.items():
+            if key not in out and param.default is REQUIRED:
+                raise Invalid(f".{key}", None, "missing")
         return out
 
 
@@ -254,6 +304,11 @@ def array_of(item: Converter, length: int | None = None, min_length: int = 0) ->
     return ArrayOf(item, length, min_length)
 
 
+def table_of(**params: Param) -> TableOf:
+    """A table with these keys (a ``Param`` each; ``default=ABSENT`` for optional ones)."""
+    return TableOf(tuple(params.items()))
+
+
 def optional(inner: Converter) -> Optional:
     """None or an ``inner`` value."""
     return Optional(inner)
@@ -272,6 +327,8 @@ class Param:
         """``value`` converted, or a SceneError naming ``field``."""
         try:
             return self.convert(value)
+        except Invalid as exc:
+            raise SceneError(field + exc.where, exc.value, exc.reason) from None
         except ValueError as exc:
             raise SceneError(field, value, str(exc)) from None
 

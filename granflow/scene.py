@@ -11,6 +11,7 @@ dotted field and the value.
 from __future__ import annotations
 
 import copy
+import math
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ from .params import (
     positive_real,
     real,
     real_in,
+    table_of,
     text,
 )
 
@@ -40,6 +42,13 @@ UNITS = {
 }
 
 _XY = array_of(real, length=2)
+_SEGMENT = table_of(
+    a=Param(_XY, "one end", "length"),
+    b=Param(_XY, "the other end", "length"),
+    side=Param(_XY, "unit normal towards the flow (walls of discs sit behind it)", default=ABSENT),
+    tag=Param(text, "a name for the segment", default=ABSENT),
+)
+UNIT_TOLERANCE = 1e-6  # |side| may differ from 1 by this much
 
 # Every core key, declared once: its type and range, unit, description and default. A table
 # the scene leaves out gets the defaults of the sections marked in FILLED; [hopper] and
@@ -88,6 +97,9 @@ CORE: dict[str, dict[str, Param]] = {
     },
     "walls": {
         "model": Param(text, "wall model plugin", default="particle_wall"),
+        "segments": Param(
+            array_of(_SEGMENT), "straight walls: [[walls.segments]] a, b, side, tag", default=ABSENT
+        ),
     },
     "integrator": {
         "name": Param(text, "integrator plugin", default="velocity_verlet"),
@@ -272,6 +284,7 @@ class Scene:
         self.steps, self.units, self.gravity = sc["steps"], sc["units"], sc["gravity"]
         self._validate_particles()
         self._validate_hopper()
+        self._validate_segments()
         neighbours = self.data["neighbours"]
         neighbours.setdefault("skin", 0.2 * self.d0)  # the skin scales with d0
         require(
@@ -306,6 +319,18 @@ class Scene:
             require(
                 r[0] < r[1] and r[2] < r[3], "particles.region", r, "must have x0 < x1 and y0 < y1"
             )
+
+    def _validate_segments(self) -> None:
+        for k, seg in enumerate(self.data["walls"].get("segments", [])):
+            require(seg["a"] != seg["b"], f"walls.segments[{k}]", seg, "a and b coincide")
+            if "side" in seg:
+                length = math.hypot(*seg["side"])
+                require(
+                    abs(length - 1.0) <= UNIT_TOLERANCE,
+                    f"walls.segments[{k}].side",
+                    seg["side"],
+                    f"must be a unit vector (its length is {length:.6g})",
+                )
 
     def _validate_hopper(self) -> None:
         h = self.data.get("hopper")

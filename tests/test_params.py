@@ -107,7 +107,7 @@ def test_converters() -> None:
     with pytest.raises(ValueError, match="'a', 'b'"):
         one_of("a", "b")("c")
     assert array_of(positive_real, length=2)([1, 2]) == [1.0, 2.0]
-    with pytest.raises(ValueError, match="entry 1"):
+    with pytest.raises(ValueError, match=r"\[1\] = -2: must be a real > 0"):
         array_of(positive_real)([1, -2])
 
 
