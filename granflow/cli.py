@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import io
 import sys
 import warnings
 from pathlib import Path
@@ -462,7 +463,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             raise SceneError("--readme", str(args.readme), "a quick reproduce measures nothing")
         if not args.readme.is_file():
             raise SceneError("--readme", str(args.readme), "no such file")
-        readme_block(args.readme.read_text())
+        readme_block(args.readme.read_text("utf-8"))
     done = run_all(
         runs_dir, quick=args.quick, only=args.only, workers=args.workers, scheduler=args.scheduler
     )
@@ -556,8 +557,17 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _escape_what_the_terminal_cannot_show() -> None:
+    """A scene name an ASCII terminal cannot print is escaped (``\\xfc``), rather than
+    raising after the run's files are written."""
+    for stream in (sys.stdout, sys.stderr):
+        if isinstance(stream, io.TextIOWrapper):
+            stream.reconfigure(errors="backslashreplace")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
+    _escape_what_the_terminal_cannot_show()
     try:
         args = _parser().parse_args(_join_negative_numbers(sys.argv[1:] if argv is None else argv))
         if args.command == "run":

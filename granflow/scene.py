@@ -155,7 +155,23 @@ def builtin_scene_names() -> list[str]:
 
 
 def _builtin_text(name: str) -> str:
-    return (resources.files("granflow") / "scenes" / f"{name}.toml").read_text()
+    return (resources.files("granflow") / "scenes" / f"{name}.toml").read_text("utf-8")
+
+
+def read_toml_file(path: Path) -> dict[str, Any]:
+    """A TOML file's tables. TOML is UTF-8 by definition, so the bytes are decoded as UTF-8
+    whatever the locale; bytes that are not are refused with the line they are on."""
+    data = Path(path).read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise SceneError(
+            f"{path} line {line}",
+            f"byte 0x{data[exc.start]:02x}",
+            "not UTF-8 (a TOML file is UTF-8 text)",
+        ) from None
+    return parse_toml(text, str(path))
 
 
 def parse_toml(text: str, source: str) -> dict[str, Any]:
@@ -242,7 +258,7 @@ class Scene:
         elif path.suffix == ".toml" or path.exists():
             if not path.is_file():
                 raise SceneError("scene", str(name_or_path), "no such file")
-            data = parse_toml(path.read_text(), str(path))
+            data = read_toml_file(path)
         else:
             known = ", ".join(builtin_scene_names())
             raise SceneError("scene", str(name_or_path), f"unknown scene (built-in: {known})")

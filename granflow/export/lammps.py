@@ -295,7 +295,7 @@ def export_lammps(
                 for k, v in enumerate(free_vel)
             )
         )
-    data_path.write_text(text)
+    data_path.write_text(text, "utf-8")
 
     # input script
     wall_types = [t.index for t in types.types if t.kind == "wall"]
@@ -371,7 +371,7 @@ def export_lammps(
             f"delete_atoms group fallen{k} compress no",
         ]
     lines.append('print "particles_left ${particles}"')
-    script_path.write_text("\n".join(lines) + "\n")
+    script_path.write_text("\n".join(lines) + "\n", "utf-8")
     return LammpsExportInfo(script_path, data_path, types, steps)
 
 

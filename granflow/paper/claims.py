@@ -321,7 +321,7 @@ def write_report(done: Reproduction, out_dir: Path, quick: bool = False) -> list
         for r in rows
     ]
     table = out_dir / "results.md"
-    table.write_text("\n".join(lines) + "\n")
+    table.write_text("\n".join(lines) + "\n", "utf-8")
     content: dict[str, Any] = {"mode": mode, "claims": numbers, "table": rows}
     for label, result in done.ensembles.items():
         content[label] = {

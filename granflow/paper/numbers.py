@@ -230,7 +230,7 @@ def beverloo_numbers(folder: Path) -> dict[str, Any]:
     path = write_fits(folder, "beverloo")
     if path is None:
         return {"note": "no outlet grid with discharge rates"}
-    fit = json.loads(path.read_text())[0]
+    fit = json.loads(path.read_text("utf-8"))[0]
     if not fit["outlet"]:
         return {"note": "no run gave a discharge rate"}
     fixed, free = fit.get("fixed", {}), fit.get("free", {})

@@ -28,7 +28,7 @@ def table_markdown(rows: list[dict[str, str]]) -> str:
 
 def rows_of(results: Path) -> list[dict[str, str]]:
     """The claim rows a ``results.json`` holds."""
-    content: dict[str, Any] = json.loads(Path(results).read_text())
+    content: dict[str, Any] = json.loads(Path(results).read_text("utf-8"))
     return list(content.get("table", []))
 
 
@@ -42,7 +42,7 @@ def block(text: str, field: str = "--readme") -> tuple[int, int]:
 
 def update_readme(readme: Path, rows: list[dict[str, str]]) -> None:
     """Replace the table between the markers of ``readme`` (refused if they are missing)."""
-    text = Path(readme).read_text()
+    text = Path(readme).read_text("utf-8")
     start, end = block(text)
     new = text[:start] + table_markdown(rows) + "\n" + text[end:]
     atomic_write(Path(readme), lambda handle: handle.write(new.encode()))

@@ -146,5 +146,7 @@ def write_plots(folder: Path, missing_ok: bool = False) -> list[Path]:
     ]
     fits = folder / "beverloo.json"
     if fits.is_file():
-        written.append(_beverloo_figure(json.loads(fits.read_text()), folder / "beverloo.png"))
+        written.append(
+            _beverloo_figure(json.loads(fits.read_text("utf-8")), folder / "beverloo.png")
+        )
     return written

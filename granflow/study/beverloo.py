@@ -85,7 +85,7 @@ def ok_rows(folder: Path, field: str = "study") -> tuple[list[dict[str, Any]], d
         or not (Path(folder) / "sweep.json").is_file()
     ):
         raise SceneError(field, str(folder), "no results.parquet and sweep.json there")
-    meta = json.loads((Path(folder) / "sweep.json").read_text())
+    meta = json.loads((Path(folder) / "sweep.json").read_text("utf-8"))
     rows = read_table(Path(folder) / "results.parquet").to_pylist()
     return [r for r in rows if r["status"] == "ok"], meta
 

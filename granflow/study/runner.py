@@ -96,5 +96,5 @@ def read_run(folder: Path) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, path in (("summary", SUMMARY), ("analysis", ANALYSIS), ("error", ERROR)):
         if (folder / path).is_file():
-            out[name] = json.loads((folder / path).read_text())
+            out[name] = json.loads((folder / path).read_text("utf-8"))
     return out

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SceneError, require
-from ..scene import parse_toml
+from ..scene import parse_toml, read_toml_file
 
 SPEC_KEYS = {
     "name": "a label for the study (default: the file's name)",
@@ -68,7 +68,7 @@ def builtin_study_names() -> list[str]:
 
 def builtin_study_text(name: str) -> str:
     """The TOML text of a built-in study."""
-    return (resources.files("granflow.study") / "specs" / f"{name}.toml").read_text()
+    return (resources.files("granflow.study") / "specs" / f"{name}.toml").read_text("utf-8")
 
 
 def load_spec(source: str | Path | dict[str, Any] | Spec) -> Spec:
@@ -84,7 +84,7 @@ def load_spec(source: str | Path | dict[str, Any] | Spec) -> Spec:
     if not path.is_file():
         known = ", ".join(builtin_study_names())
         raise SceneError("spec", str(source), f"no such file or built-in study ({known})")
-    return parse_spec(parse_toml(path.read_text(), str(path)), path.stem, path.parent)
+    return parse_spec(read_toml_file(path), path.stem, path.parent)
 
 
 def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Spec:
