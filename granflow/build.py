@@ -10,6 +10,7 @@ placement), so the same scene and seed build the same run.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -101,6 +102,36 @@ def masses(scene: Scene, diameters: np.ndarray) -> np.ndarray:
     return p["mass"] * (np.asarray(diameters) / scene.d0) ** exponent
 
 
+def warn_outside(hopper: Hopper | None, pos: np.ndarray, given: list[list[float]]) -> None:
+    """Warn of explicit particles whose centres lie outside a hopper's walls or below its
+    outlet: they fall past every wall, which a scene may want but seldom does."""
+    if hopper is None or not len(pos):
+        return
+    outside = np.flatnonzero(~hopper.interior(0.0)(pos))
+    if len(outside):
+        first = ", ".join(str(given[k]) for k in outside[:3])
+        more = ", ..." if len(outside) > 3 else ""
+        warnings.warn(
+            f"particles.positions: {len(outside)} of {len(pos)} particles lie outside the "
+            f"hopper's walls or below its outlet ({first}{more})",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+
+
+def warn_truncation(scene: Scene) -> None:
+    """Say so when the Gaussian's lower cut, 1 - 2w, falls below 0.1 d0 and the sizes are
+    cut at 0.1 d0 instead (``draw_diameters``)."""
+    w = scene.table("particles")["width"]
+    if 1 - 2 * w < 0.1:
+        warnings.warn(
+            f"particles.width = {w!r}: the diameters are cut at 0.1 d0, not at "
+            f"1 - 2w = {1 - 2 * w:.3g} d0",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+
+
 def draw_diameters(scene: Scene, rng: np.random.Generator, count: int) -> np.ndarray:
     """Diameters from the scene's distribution: d0, or Gaussian of relative width w
     truncated at two widths (and at 0.1 d0)."""
@@ -137,12 +168,16 @@ def build_particles(
                 p["positions"][a],
                 f"particles {a} and {b} are at the same place",
             )
+        warn_outside(hopper, pos, p["positions"])
     elif p.get("placement") == "lattice":
+        warn_truncation(scene)
         diam = draw_diameters(scene, rng, p["count"])
         pos = lattice_positions(scene, hopper, walls, diam)
         vel = np.zeros(len(pos), np.complex128)
     else:
         count = p["count"]
+        if count:
+            warn_truncation(scene)
         d_min = max(1 - 2 * p["width"], 0.1) * scene.d0  # draw_diameters' lower cut
         check_fill(scene, hopper, walls, count * 0.25 * math.pi * d_min**2, count)
         diam = draw_diameters(scene, rng, count)

@@ -13,10 +13,17 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
-from . import __version__
+from . import __version__, checkpoint
 from .errors import GranflowError, SceneError
 from .io import write_json
-from .outputs import check_new_file, check_writable_folder, remove, stale_run_files
+from .outputs import (
+    check_new_file,
+    check_writable_folder,
+    default_folder,
+    output_path,
+    remove,
+    stale_run_files,
+)
 from .params import describe_all, parameters_of
 from .plugins import KINDS, PluginManager, default_manager
 from .progress import PlacementProgress, Progress
@@ -89,7 +96,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY",
         help="remove a scene key or table, e.g. forces.cundall",
     )
-    run.add_argument("--out", type=Path, help="output folder (default runs/SCENE)")
+    run.add_argument("--out", type=str, help="output folder (default runs/SCENE)")
     run.add_argument(
         "--force", action="store_true", help="replace the files of an earlier run in --out"
     )
@@ -128,12 +135,12 @@ def _parser() -> argparse.ArgumentParser:
 
     analyze = sub.add_parser("analyze", help="the paper's measurements from a run.mcap alone")
     analyze.add_argument("record", type=Path, metavar="RUN.mcap")
-    analyze.add_argument("--out", type=Path, help="output folder (default: beside the record)")
+    analyze.add_argument("--out", type=str, help="output folder (default: beside the record)")
 
     rerun = sub.add_parser("rerun", help="convert a run.mcap into a Rerun recording")
     rerun.add_argument("record", type=Path, metavar="RUN.mcap")
     rerun.add_argument(
-        "--out", type=Path, help="the .rrd to write (default: RUN-converted.rrd beside it)"
+        "--out", type=str, help="the .rrd to write (default: RUN-converted.rrd beside it)"
     )
     rerun.add_argument("--force", action="store_true", help="replace an existing --out")
     rerun.add_argument("--color-by", choices=["speed", "density"], default="speed")
@@ -153,13 +160,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     reproduce.add_argument(
         "--out",
-        type=Path,
+        type=str,
         help="where the table and figures go (default docs/results; with --quick "
         "runs/reproduce-quick/results, never docs/results)",
     )
     reproduce.add_argument(
         "--runs",
-        type=Path,
+        type=str,
         help="where each ensemble's runs go (default runs/reproduce, or runs/reproduce-quick)",
     )
     reproduce.add_argument("--workers", type=int, help="local worker processes (default: cores)")
@@ -187,7 +194,7 @@ def _parser() -> argparse.ArgumentParser:
     export.add_argument("scene", help="built-in name or TOML path")
     _add_set_option(export)
     export.add_argument("--steps", type=int, help="steps to run (scene.steps)")
-    export.add_argument("--out", type=Path, help="output folder (default lammps/SCENE)")
+    export.add_argument("--out", type=str, help="output folder (default lammps/SCENE)")
     export.add_argument(
         "--kn-tolerance",
         type=float,
@@ -243,13 +250,17 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
     for flag in ("dt", "seed"):
         if getattr(args, flag) is not None:
             raise SceneError("--resume", f"--{flag}", "cannot change the physics of a recorded run")
+    if args.steps is not None and args.steps <= 0:
+        raise SceneError("--steps", args.steps, "must be >= 1")
     scene = None
-    if args.overrides or args.unset:
+    if args.overrides or args.unset or args.steps is not None:
         data = recorded.data
         for assignment in args.overrides:
             apply_override(data, *parse_override(assignment))
         for key in args.unset:
             remove_key(data, key)
+        if args.steps is not None:  # the resumed run's scene ends where it will end
+            data["scene"]["steps"] = checkpoint.read(blob)[0]["run"]["step"] + args.steps
         scene = Scene(data)
     sim = Simulation.from_checkpoint(blob, output_dir=args.out, scene=scene)
     steps = args.steps if args.steps is not None else sim.scene.steps - sim.step
@@ -272,7 +283,11 @@ def _run(args: argparse.Namespace) -> int:
             scene = _load(args, args.scene or "fig1")
             if not args.no_record:
                 scene = _with_recorders(scene)
-            out = args.out if args.out is not None else Path("runs") / scene.name
+            out = (
+                args.out
+                if args.out is not None
+                else default_folder("runs", scene.name, "scene.name")
+            )
             placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
             sim = Simulation(scene, output_dir=out, placing=placing)
             steps = scene.steps
@@ -480,7 +495,7 @@ def _export(args: argparse.Namespace) -> int:
     from .export import write_lammps
 
     scene = Scene.load(args.scene, args.overrides)
-    out = args.out if args.out is not None else Path("lammps") / scene.name
+    out = args.out if args.out is not None else default_folder("lammps", scene.name, "scene.name")
     check_writable_folder(out)
     sim = Simulation(scene)
     with warnings.catch_warnings():
@@ -504,7 +519,7 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
     sweep.add_argument("--plot", type=Path, metavar="DIR", help="draw the plots of a study")
     sweep.add_argument("--workers", type=int, help="local worker processes (default: cores)")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
-    sweep.add_argument("--out", type=Path, help="study folder (default runs/sweeps/NAME)")
+    sweep.add_argument("--out", type=str, help="study folder (default runs/sweeps/NAME)")
     sweep.add_argument("--retries", type=int, default=2, help="retries of a lost run")
     sweep.add_argument("--quiet", action="store_true", help="no progress line")
 
@@ -534,7 +549,9 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.retries < 0:
         raise SceneError("--retries", args.retries, "must be >= 0")
     spec = study.load_spec(args.spec)
-    out = args.out if args.out is not None else Path("runs") / "sweeps" / spec.name
+    out = (
+        args.out if args.out is not None else default_folder("runs/sweeps", spec.name, "sweep.name")
+    )
     table = study.sweep(
         spec,
         out=out,
@@ -570,6 +587,9 @@ def main(argv: list[str] | None = None) -> int:
     _escape_what_the_terminal_cannot_show()
     try:
         args = _parser().parse_args(_join_negative_numbers(sys.argv[1:] if argv is None else argv))
+        for option in ("out", "runs"):  # outputs: an empty path is refused, not taken for .
+            if isinstance(getattr(args, option, None), str):
+                setattr(args, option, output_path(getattr(args, option), f"--{option}"))
         if args.command == "run":
             return _run(args)
         if args.command == "scenes":

@@ -158,6 +158,11 @@ class Observer:
 
     trigger: Trigger | None = None
 
+    def bind(self, simulation: Simulation) -> None:
+        """Called once when the simulation is built, before anything runs or is written:
+        refuse (``SceneError``) what only the built run can tell is wrong, such as steps
+        past its end."""
+
     def start(self, simulation: Simulation) -> None:
         """Called when the run starts, before the first step."""
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import shutil
-from pathlib import Path
+from pathlib import Path, PurePath
 
 from .errors import SceneError
 
@@ -18,6 +18,35 @@ RUN_OUTPUTS = (
     "density.npz",
     "analysis",
 )
+
+
+def output_path(text: str, field: str = "--out") -> Path:
+    """The path a user gave for an output; an empty one is refused (it would mean the
+    current folder, which nobody types on purpose)."""
+    if not text.strip():
+        raise SceneError(field, text, "is empty: give a folder (. for the current one)")
+    return Path(text)
+
+
+def default_folder(root: str, name: str, field: str) -> Path:
+    """``root/name``, the folder an output goes to by default, if ``name`` keeps it
+    inside ``root``: an absolute name or one with ``..`` is refused."""
+    parts = PurePath(name)
+    if parts.is_absolute() or ".." in parts.parts:
+        raise SceneError(
+            field, name, f"would put the output outside {root}/: give --out, or a plain name"
+        )
+    return Path(root) / parts
+
+
+def check_not_a_run(path: Path, field: str = "--out") -> None:
+    """Refuse a study folder that holds a run of its own (``granflow run``'s files)."""
+    path = Path(path)
+    ours = sorted(p.name for p in path.iterdir() if p.name in RUN_OUTPUTS) if path.is_dir() else []
+    if ours:
+        raise SceneError(
+            field, str(path), f"holds a run ({', '.join(ours)}): a study needs a folder of its own"
+        )
 
 
 def check_writable_folder(path: Path, field: str = "--out") -> Path:

@@ -257,7 +257,8 @@ class Scene:
             data = parse_toml(_builtin_text(str(name_or_path)), f"scene {name_or_path}")
         elif path.suffix == ".toml" or path.exists():
             if not path.is_file():
-                raise SceneError("scene", str(name_or_path), "no such file")
+                what = "is a directory" if path.is_dir() else "no such file"
+                raise SceneError("scene", str(name_or_path), what)
             data = read_toml_file(path)
         else:
             known = ", ".join(builtin_scene_names())
@@ -322,6 +323,7 @@ class Scene:
         self.d0 = p["diameter"]
         if "positions" in p:
             n = len(p["positions"])
+            require(n > 0, "particles.positions", [], "is empty: there is nothing to simulate")
             for key in ("velocities", "diameters"):
                 if key in p:
                     require(

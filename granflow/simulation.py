@@ -126,6 +126,8 @@ class Simulation:
         self._speed_limit = min(kinematic, 20.0 * max(self.preflight.speed, 0.05 * kinematic))
         for source in self.sources:
             source.bind(self)
+        for observer in self.observers:
+            observer.bind(self)
         self.neighbours.invalidate()
         threads = int(numerics.get("threads", 1))
         self._pool = (

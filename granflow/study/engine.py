@@ -20,7 +20,7 @@ from typing import Any
 
 from ..errors import SceneError
 from ..io import write_json
-from ..outputs import check_writable_folder
+from ..outputs import check_not_a_run, check_writable_folder, default_folder
 from .plan import plan
 from .progress import SweepProgress
 from .runner import execute, is_done, read_run, run_dir
@@ -142,7 +142,7 @@ def sweep(
     ``client`` the runs go to the Dask scheduler at ``scheduler``, or to a LocalCluster of
     ``workers`` processes started and stopped here."""
     spec = load_spec(spec)
-    root = Path(out) if out is not None else Path("runs") / "sweeps" / spec.name
+    root = Path(out) if out is not None else default_folder("runs/sweeps", spec.name, "sweep.name")
     return sweep_many([(spec, root)], client, workers, retries, quiet, scheduler)[0]
 
 
@@ -163,6 +163,7 @@ def sweep_many(
         planned.append((spec, Path(folder), plan(spec)))  # raises SceneError up front
     for _, root, _ in planned:
         check_writable_folder(root)
+        check_not_a_run(root)
     todo = [
         (task, root)
         for _, root, tasks in planned

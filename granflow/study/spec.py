@@ -81,6 +81,8 @@ def load_spec(source: str | Path | dict[str, Any] | Spec) -> Spec:
     if str(source) in builtin_study_names():
         text = builtin_study_text(str(source))
         return parse_spec(parse_toml(text, str(source)), str(source), None)
+    if path.is_dir():
+        raise SceneError("spec", str(source), "is a directory")
     if not path.is_file():
         known = ", ".join(builtin_study_names())
         raise SceneError("spec", str(source), f"no such file or built-in study ({known})")

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 
 from granflow import Observer, Simulation
-from granflow.errors import require
+from granflow.errors import SceneError, require
 from granflow.io import atomic_write
 from granflow.params import Param, array_of, declare, integer, optional, text
 from granflow.triggers import periodic_or_at
@@ -26,9 +27,30 @@ class Snapshots(Observer):
         self, at: list[int] | None = None, every: int | None = None, file: str = "snapshots.npz"
     ) -> None:
         require(bool(at) or bool(every), "at", at, "give 'at' (steps) or 'every'")
+        self.at, self.every = at or [], every
         self.trigger = periodic_or_at(every, at)
         self.file = file
         self.frames: list[dict[str, Any]] = []
+
+    def bind(self, simulation: Simulation) -> None:
+        """Refuse a list of steps that all lie past the scene's end (nothing would be kept),
+        and name the ones that do when others lie within it: a run shortened with
+        ``--steps`` keeps the snapshots it reaches."""
+        end = simulation.scene.steps
+        past = [step for step in self.at if step > end]
+        if past and len(past) == len(self.at) and self.every is None:
+            raise SceneError(
+                "observers.snapshots.at",
+                self.at,
+                f"every step lies past the run's end (step {end})",
+            )
+        if past:
+            warnings.warn(
+                f"observers.snapshots.at: {', '.join(map(str, past))} lie past the run's end "
+                f"(step {end}) and will not be kept",
+                RuntimeWarning,
+                stacklevel=2,
+            )
 
     def start(self, simulation: Simulation) -> None:
         self.walls = (

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 
 from granflow import Event, Simulation, Source
@@ -43,6 +46,14 @@ class Outlet(Source):
         simulation.add_wall_segments("gate", -half, half, friction=True)
         self.gate_open = False
         self.open_step = max(1, round(self.opens_at / simulation.dt))
+        opens = self.open_step * simulation.dt
+        if not math.isclose(opens, self.opens_at, rel_tol=1e-9):
+            warnings.warn(
+                f"sources.outlet.opens_at = {self.opens_at!r} is not a whole number of steps: "
+                f"the gate opens at step {self.open_step} (t = {opens:.6g} s)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
         self.trigger = Periodic(self.every) | At([self.open_step])
 
     def open(self, simulation: Simulation) -> None:
@@ -105,6 +116,13 @@ class Refill(Source):
             raise SceneError("sources.refill", {}, "needs a [hopper]")
         height = hopper.height
         y0, y1 = self.band if self.band is not None else (0.9 * height, height - 1.0)
+        if y0 >= y1:
+            raise SceneError(
+                "sources.refill.band",
+                None,
+                f"the default band, from 0.9 of the hopper's height to 1 below its top "
+                f"({y0:g} to {y1:g}), is empty at height {height:g}: give band = [y0, y1]",
+            )
         self.box = hopper.box(y0, y1)
         wall_d = float(simulation.walls.disc_diam.max(initial=0.0))
         margin = simulation.scene.d0 * 1.5 + wall_d
