@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__, checkpoint, events
+from .bits import platform_key
 from .build import build, draw_diameters, masses
 from .contacts import ContactBatch, LineContacts, PairContacts
 from .errors import InstabilityError, SceneError
@@ -504,6 +505,7 @@ class Simulation:
             "integrator": self.scene.table("integrator")["name"],
             "force_laws": [type(law).__name__ for law in self.force_laws],
             "state_sha256": self.state_sha256(),
+            "platform": platform_key(),  # whose bits state_sha256 holds
         } | ({"stopped": self.stopped} if self.stopped else {})
 
     def state_sha256(self) -> str:
