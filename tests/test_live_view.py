@@ -7,6 +7,7 @@ import json
 import math
 import os
 import signal
+import time
 import urllib.request
 from collections import defaultdict
 from pathlib import Path
@@ -176,6 +177,35 @@ def test_view_web_serves_the_run_on_localhost(
         with urllib.request.urlopen(url, timeout=10) as page:
             assert b"<html" in page.read().lower()
         assert (tmp_path / "run-converted.rrd").is_file()
+    finally:
+        os.killpg(pid, signal.SIGTERM)
+
+
+def _served_pid(capsys: pytest.CaptureFixture[str]) -> int:
+    """The viewer's process id, from the line ``view --web`` prints."""
+    line = capsys.readouterr().out.strip()
+    return int(line.rsplit("kill ", 1)[1].rstrip(")"))
+
+
+def _cpu_s(pid: int) -> float:
+    """User plus system CPU seconds that process ``pid`` has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc/PID/stat")
+def test_a_served_recording_idles_without_a_browser(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _run(tmp_path)
+    assert main(["view", str(tmp_path), "--web"]) == 0
+    pid = _served_pid(capsys)
+    try:
+        time.sleep(2.0)  # past its start
+        before, t0 = _cpu_s(pid), time.monotonic()
+        time.sleep(3.0)
+        used, wall = _cpu_s(pid) - before, time.monotonic() - t0
+        assert used < 0.2 * wall, f"the viewer used {used:.2f} s of CPU in {wall:.2f} s"
     finally:
         os.killpg(pid, signal.SIGTERM)
 
