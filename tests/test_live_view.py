@@ -210,6 +210,16 @@ def test_a_served_recording_idles_without_a_browser(
         os.killpg(pid, signal.SIGTERM)
 
 
+def test_view_of_a_damaged_recording_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    damaged = tmp_path / "run.rrd"
+    damaged.write_bytes(b"not a recording")
+    assert main(["view", str(damaged), "--web"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(damaged) in err[0] and "not a Rerun recording" in err[0]
+
+
 def test_run_view_needs_the_rerun_recording(capsys: pytest.CaptureFixture[str]) -> None:
     argv = ["run", "small_hopper", "--steps", "10", "--no-record", "--view", "web"]
     assert main(argv) == 2
