@@ -7,6 +7,7 @@ import json
 import math
 import os
 import signal
+import subprocess
 import time
 import urllib.request
 from collections import defaultdict
@@ -208,6 +209,51 @@ def test_a_served_recording_idles_without_a_browser(
         assert used < 0.2 * wall, f"the viewer used {used:.2f} s of CPU in {wall:.2f} s"
     finally:
         os.killpg(pid, signal.SIGTERM)
+
+
+def _saved_from(grpc_url: str, path: Path, timeout_s: float = 30.0) -> Path:
+    """What a viewer's server at ``grpc_url`` holds, saved to ``path`` by a Rerun client
+    of its own (on 127.0.0.1, stopped here) once the file has stopped growing."""
+    port = viewer.free_port()
+    saver = subprocess.Popen(
+        [viewer.rerun_binary(), "--bind", viewer.HOST, "--port", str(port)]
+        + ["--save", str(path), grpc_url],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline, size = time.monotonic() + timeout_s, -1
+        while time.monotonic() < deadline:
+            time.sleep(0.5)
+            now = path.stat().st_size if path.is_file() else -1
+            if now > 0 and now == size:
+                return path
+            size = now
+        pytest.fail(f"nothing came from {grpc_url} within {timeout_s:.0f} s")
+    finally:
+        os.killpg(saver.pid, signal.SIGTERM)
+        saver.wait(10)
+
+
+def test_a_served_recording_holds_the_files_recording_and_blueprint(tmp_path: Path) -> None:
+    _run(tmp_path)
+    source = tmp_path / "run.rrd"
+    served = viewer.start_web(source)
+    try:
+        saved = _saved_from(served.grpc_url, tmp_path / "saved.rrd")
+    finally:
+        served.stop()
+    with pytest.warns(Warning, match="no footer"):  # a copy of a stream has no footer
+        stores, got = rr.chunk.RrdReader(saved), _contents(saved)
+    original, sent = rr.chunk.RrdReader(source), _contents(source)
+    assert stores.recordings() == original.recordings()  # one recording, the file's
+    assert len(stores.blueprints()) == len(original.blueprints()) == 1
+    assert sorted(sent) == sorted(got)
+    for entity, values in sent.items():
+        assert sorted(values, key=str) == sorted(got[entity], key=str), entity
+        assert all(_same(v, got[entity][key]) for key, v in values.items()), entity
 
 
 def test_view_of_a_damaged_recording_exits_2_with_one_line(
