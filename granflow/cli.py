@@ -6,6 +6,7 @@ Exit codes: 0 success, 2 bad input (nothing written), 3 unstable run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import inspect
 import sys
 import warnings
@@ -15,6 +16,7 @@ from typing import TYPE_CHECKING, NoReturn
 from . import __version__
 from .errors import GranflowError, SceneError
 from .io import write_json
+from .lock import folder_lock
 from .outputs import check_new_file, check_writable_folder, remove, stale_run_files
 from .params import describe_all, parameters_of
 from .plugins import KINDS, PluginManager, default_manager
@@ -263,31 +265,34 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        if args.resume is not None:
-            sim, out, steps = _resumed(args)
-        else:
-            scene = _load(args, args.scene or "fig1")
-            if not args.no_record:
-                scene = _with_recorders(scene)
-            out = args.out if args.out is not None else Path("runs") / scene.name
-            placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
-            sim = Simulation(scene, output_dir=out, placing=placing)
-            steps = scene.steps
-        stale = stale_run_files(out, args.force)
-        sim.check_preflight()
-    for warning in caught:
-        print(f"granflow: warning: {warning.message}", file=sys.stderr)
-    live = _live_viewer(sim, args.view) if args.view else None
-    remove(stale)  # the new run is about to start: nothing of the old one stays beside it
-    out.mkdir(parents=True, exist_ok=True)
-    if not args.quiet and sys.stderr.isatty():
-        sim.observers.append(Progress(steps))
-    sim.start()
-    sim.run(steps)
-    summary = sim.finish()
-    write_json(out / "summary.json", summary)
+    with contextlib.ExitStack() as held:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            if args.resume is not None:
+                sim, out, steps = _resumed(args)
+            else:
+                scene = _load(args, args.scene or "fig1")
+                if not args.no_record:
+                    scene = _with_recorders(scene)
+                out = args.out if args.out is not None else Path("runs") / scene.name
+                placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
+                sim = Simulation(scene, output_dir=out, placing=placing)
+                steps = scene.steps
+            # The folder is ours for the whole run, before anything in it is looked at or
+            # removed: another run writing there is refused, and keeps its files.
+            held.enter_context(folder_lock(out))
+            stale = stale_run_files(out, args.force)
+            sim.check_preflight()
+        for warning in caught:
+            print(f"granflow: warning: {warning.message}", file=sys.stderr)
+        live = _live_viewer(sim, args.view) if args.view else None
+        remove(stale)  # the new run is about to start: nothing of the old one stays beside it
+        if not args.quiet and sys.stderr.isatty():
+            sim.observers.append(Progress(steps))
+        sim.start()
+        sim.run(steps)
+        summary = sim.finish()
+        write_json(out / "summary.json", summary)
     print(
         f"{sim.scene.name}: {summary['steps']} steps, {summary['particles_remaining']} "
         f"particles left, {summary['particles_discharged']} discharged, "
