@@ -262,6 +262,41 @@ def test_a_killed_sweep_is_completed_by_calling_it_again(client: Any, tmp_path: 
     assert len(after) == 8 and all(after[p] == t for p, t in before.items())
 
 
+def test_a_run_folder_another_process_writes_is_waited_for_and_kept(tmp_path: Path) -> None:
+    from granflow.study.runner import execute
+
+    task = plan(load_spec(spec(steps=200, seeds=[1])))[0]
+    folder = tmp_path / "runs" / task["key"]
+    other = subprocess.Popen(
+        [sys.executable, "-m", "granflow", "run", "small_hopper", "--steps", "3000"]
+        + ["--quiet", "--out", str(folder)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    files: dict[str, Any] = {}
+    worker = threading.Thread(target=lambda: files.update(execute(task, str(tmp_path))))
+    try:
+        deadline = time.monotonic() + 60
+        while not (folder / "run.mcap").exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        os.kill(other.pid, signal.SIGSTOP)  # held mid-run while the worker comes
+        worker.start()
+        worker.join(3.0)
+        waited = worker.is_alive()
+        os.kill(other.pid, signal.SIGCONT)
+        assert other.wait(120) == 0
+        worker.join(60)
+    finally:
+        if other.poll() is None:
+            os.killpg(other.pid, signal.SIGKILL)
+            other.wait()
+    assert waited and not worker.is_alive()
+    written = json.loads((folder / "summary.json").read_text())
+    assert written["steps"] == 3000 and files["summary"] == written  # the other run's, kept
+    assert not (folder / "error.json").exists()
+
+
 def test_sweep_command_needs_a_spec_and_plot_needs_a_study(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
