@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..io import write_json
+from ..lock import folder_lock
 
 SUMMARY, ERROR, ANALYSIS = "summary.json", "error.json", "analysis.json"
 ARRAYS = "analysis.npz"
@@ -70,9 +71,17 @@ def _analyze(folder: Path) -> None:
 
 
 def execute(task: dict[str, Any], root: str) -> dict[str, Any]:
-    """Do what is missing of run ``task`` under ``root`` and return its files' contents."""
+    """Do what is missing of run ``task`` under ``root`` and return its files' contents.
+    The run's folder is held while it is worked on; one that another process holds (a
+    second sweep of the same study, a worker thought lost) is waited for, and what that
+    process finished is not done again."""
     folder = run_dir(root, task["key"])
-    folder.mkdir(parents=True, exist_ok=True)
+    with folder_lock(folder, "run", wait=True):
+        return _complete(task, folder)
+
+
+def _complete(task: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """Run, then analyse, what ``folder`` (held) still lacks; return its files' contents."""
     t0 = time.perf_counter()
     if not (folder / SUMMARY).is_file() and not (folder / ERROR).is_file():
         try:
