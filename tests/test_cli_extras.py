@@ -59,3 +59,17 @@ def test_without_the_plot_extra_plot_and_analyze_name_it(
     assert main(args) == 2
     _one_error_line(capsys, command, "matplotlib", "pip install 'granflow[plot]'")
     assert sorted(p.name for p in run.iterdir()) == before
+
+
+def test_an_analysis_is_written_without_figures_where_matplotlib_is_missing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """What a sweep's worker does with ``analyze = true``: the numbers, and no figures."""
+    from granflow.analysis.report import analyze, write
+    from granflow.record.reader import read_record
+
+    assert main(["run", *TINY, "--out", str(tmp_path / "run"), "--quiet"]) == 0
+    analysis = analyze(read_record(tmp_path / "run" / "run.mcap"))
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    monkeypatch.delitem(sys.modules, "granflow.plotting.analysis", raising=False)
+    assert write(analysis, tmp_path / "analysis") == [tmp_path / "analysis" / "analysis.json"]
