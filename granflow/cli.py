@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, NoReturn
 
 from . import __version__
 from .errors import GranflowError, SceneError
+from .extras import require
 from .io import write_json
 from .lock import folder_lock
 from .outputs import check_new_file, check_writable_folder, remove, stale_run_files
@@ -365,6 +366,7 @@ def _warn_broken(manager: PluginManager) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    require("plot", "plot")
     from .plotting.snapshots import snapshot_figure
 
     path = snapshot_figure(args.run_dir)
@@ -384,6 +386,7 @@ def _read(path: Path):  # noqa: ANN202 - a RunRecord
 
 
 def _analyze(args: argparse.Namespace) -> int:
+    require("plot", "analyze")  # its figures: refused before anything is written
     from .analysis.report import analyze, write
 
     out = args.out if args.out is not None else Path(args.record).parent / "analysis"
@@ -443,6 +446,7 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    require("sweep", "reproduce")
     from .paper import labels, run_all, write_report
     from .paper.readme import block as readme_block
     from .paper.readme import rows_of, update_readme
@@ -515,13 +519,11 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
 
 def _sweep(args: argparse.Namespace) -> int:
     """``granflow sweep``: list, plot, or run a study and write its tables and plots."""
-    try:
-        from . import study
-        from .plotting import study as plots
-        from .study import beverloo
-    except ImportError as exc:
-        extra = "needs the sweep extra: pip install 'granflow[sweep]'"
-        raise SceneError("sweep", exc.name, extra) from None
+    require("sweep", "sweep")
+    from . import study
+    from .plotting import study as plots
+    from .study import beverloo
+
     if args.list:
         for name in study.builtin_study_names():
             print(f"{name:12s} {study.load_spec(name).description}")

@@ -7,18 +7,18 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GranflowError
+from ..extras import require
 
 
 def pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend, or a GranflowError saying how to get it."""
-    try:
-        import matplotlib
+    """``matplotlib.pyplot`` on the Agg backend, or a ``MissingExtra`` (an ImportError)
+    saying how to get it."""
+    require("plot", "figures")
+    import matplotlib
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:
-        raise GranflowError("figures need matplotlib: pip install 'granflow[plot]'") from exc
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     return plt
 
 
