@@ -1,0 +1,78 @@
+"""Files read back: a damaged, truncated or pickled file, a missing one or a folder where a
+file belongs is one line naming it, exit code 2; granflow never loads a pickle."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granflow import checkpoint
+from granflow.cli import main
+from granflow.errors import SceneError
+
+TINY = ["small_hopper", "--steps", "20", "--set", "particles.count=10"]
+SNAPSHOTS = ["--set", "observers.snapshots.at=[0, 20]"]
+
+
+def _one_error_line(capsys: pytest.CaptureFixture[str], *fragments: str) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert all(fragment in err[0] for fragment in fragments), err[0]
+    return err[0]
+
+
+def _damage(path: Path, how: str) -> None:
+    """Spoil the .npz file ``path`` in one of the ways a file gets spoilt."""
+    whole = path.read_bytes()
+    if how == "truncated":
+        path.write_bytes(whole[: len(whole) // 2])
+    elif how == "empty":
+        path.write_bytes(b"")
+    elif how == "not-npz":
+        path.write_bytes(b"hello, this is not an archive of arrays\n" * 4)
+    else:  # an object array: only a pickle can hold it
+        np.savez(path, steps=np.array([0]), wall_pos=np.array([None, 1.0], dtype=object))
+
+
+HOW = ["truncated", "empty", "not-npz", "object-array"]
+
+
+@pytest.mark.parametrize("how", HOW)
+def test_plot_of_a_damaged_snapshots_file_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], how: str
+) -> None:
+    run = tmp_path / "run"
+    assert main(["run", *TINY, *SNAPSHOTS, "--no-record", "--out", str(run), "--quiet"]) == 0
+    _damage(run / "snapshots.npz", how)
+    capsys.readouterr()
+    assert main(["plot", str(run)]) == 2
+    _one_error_line(capsys, str(run / "snapshots.npz"))
+    assert not (run / "snapshots.png").exists()
+
+
+@pytest.mark.parametrize("how", ["truncated", "not-npz", "object-array"])
+def test_a_damaged_checkpoint_is_a_value_error(tmp_path: Path, how: str) -> None:
+    import granflow
+
+    sim = granflow.Simulation(granflow.load_scene("small_hopper", ["particles.count=10"]))
+    path = tmp_path / "checkpoint.npz"
+    path.write_bytes(sim.checkpoint())
+    _damage(path, how)
+    with pytest.raises(ValueError, match="not a granflow checkpoint"):
+        checkpoint.read(path.read_bytes())
+
+
+@pytest.mark.parametrize("how", HOW)
+def test_damaged_analysis_arrays_of_a_study_run_name_the_file(tmp_path: Path, how: str) -> None:
+    from granflow.paper.runs import _arrays
+
+    path = tmp_path / "analysis.npz"
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, spectrum=np.arange(100.0))
+    path.write_bytes(buffer.getvalue())
+    _damage(path, how)
+    with pytest.raises(SceneError, match=str(path)):
+        _arrays(tmp_path)
