@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .inputs import npz_arrays
+
 if TYPE_CHECKING:
     from .contacts import ContactBatch
     from .simulation import Simulation
@@ -52,10 +54,9 @@ def capture(sim: Simulation) -> bytes:
 def read(blob: bytes) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """(meta, arrays) of a checkpoint blob; raises ValueError if it is not one."""
     try:
-        with np.load(io.BytesIO(blob)) as npz:
-            arrays = {key: npz[key] for key in npz.files}
+        arrays = npz_arrays(io.BytesIO(blob))
         meta = json.loads(arrays.pop("meta").tobytes())
-    except (OSError, ValueError, KeyError) as exc:
+    except (ValueError, KeyError) as exc:
         raise ValueError(f"not a granflow checkpoint: {exc}") from exc
     if meta.get("format") != FORMAT:
         raise ValueError(f"not a granflow checkpoint (format {meta.get('format')!r})")

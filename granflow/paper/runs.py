@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ..inputs import read_npz
 from ..study.runner import ARRAYS, read_run, run_dir
 from ..study.spec import Spec, load_spec
 
@@ -189,11 +190,11 @@ class RunResult:
 
 
 def _arrays(folder: Path) -> dict[str, np.ndarray]:
+    """A run's analysis arrays ({} before its analysis); a damaged file is one line."""
     path = folder / ARRAYS
-    if not path.is_file():
+    if not path.exists():
         return {}
-    with np.load(path) as data:
-        return {name: data[name] for name in data.files}
+    return read_npz(path, "--runs")
 
 
 def result_of(ensemble: Ensemble, table: Any, root: Path) -> RunResult:

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import GranflowError
+from ..errors import GranflowError, SceneError
+from ..inputs import read_npz
 from .base import hopper_panel, pyplot
 
 
@@ -15,7 +16,13 @@ def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
     source = Path(run_dir) / "snapshots.npz"
     if not source.is_file():
         raise GranflowError(f"{source}: no such file (the scene needs [observers.snapshots])")
-    data = np.load(source)
+    data = read_npz(source, "snapshots")
+    frames = [
+        f"{kind}_{k}" for k in range(np.size(data.get("steps", ()))) for kind in ("pos", "diam")
+    ]
+    missing = [name for name in ("steps", "wall_pos", "wall_diam", *frames) if name not in data]
+    if missing:
+        raise SceneError("snapshots", str(source), f"holds no {missing[0]!r} array")
     steps = data["steps"]
     plt = pyplot()
     wall_pos, wall_diam = data["wall_pos"], data["wall_diam"]
