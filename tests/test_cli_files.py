@@ -76,3 +76,34 @@ def test_damaged_analysis_arrays_of_a_study_run_name_the_file(tmp_path: Path, ho
     _damage(path, how)
     with pytest.raises(SceneError, match=str(path)):
         _arrays(tmp_path)
+
+
+@pytest.mark.parametrize("what", ["no-snapshots", "no-folder", "a-file"])
+def test_plot_without_snapshots_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], what: str
+) -> None:
+    run = tmp_path / "run"
+    if what == "no-snapshots":
+        assert main(["run", *TINY, "--no-record", "--out", str(run), "--quiet"]) == 0
+        expected = [str(run / "snapshots.npz"), "no such file", "[observers.snapshots]"]
+    elif what == "a-file":
+        run.write_text("not a run folder")
+        expected = [str(run), "not a run folder"]
+    else:
+        expected = [str(run), "no such folder"]
+    capsys.readouterr()
+    assert main(["plot", str(run)]) == 2
+    _one_error_line(capsys, *expected)
+
+
+def test_plot_of_snapshots_without_a_frame_names_the_array(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = tmp_path / "run"
+    assert main(["run", *TINY, *SNAPSHOTS, "--no-record", "--out", str(run), "--quiet"]) == 0
+    with np.load(run / "snapshots.npz") as data:
+        kept = {name: data[name] for name in data.files if name != "diam_1"}
+    np.savez(run / "snapshots.npz", **kept)
+    capsys.readouterr()
+    assert main(["plot", str(run)]) == 2
+    _one_error_line(capsys, str(run / "snapshots.npz"), "'diam_1'")
