@@ -126,7 +126,7 @@ def _parser() -> argparse.ArgumentParser:
     plugins.add_argument("name", nargs="?", help="a plugin's name, e.g. hertz or outlet")
 
     plot = sub.add_parser("plot", help="draw DIR/snapshots.npz as DIR/snapshots.png")
-    plot.add_argument("run_dir", type=Path)
+    plot.add_argument("run_dir", type=Path, metavar="DIR")
 
     analyze = sub.add_parser("analyze", help="the paper's measurements from a run.mcap alone")
     analyze.add_argument("record", type=Path, metavar="RUN.mcap")

@@ -6,16 +6,21 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import GranflowError, SceneError
+from ..errors import SceneError
 from ..inputs import read_npz
 from .base import hopper_panel, pyplot
 
 
 def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
     """Draw every frame of ``run_dir/snapshots.npz`` side by side (the paper's Fig. 1)."""
-    source = Path(run_dir) / "snapshots.npz"
-    if not source.is_file():
-        raise GranflowError(f"{source}: no such file (the scene needs [observers.snapshots])")
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        why = "is a file, not a run folder" if run_dir.exists() else "no such folder"
+        raise SceneError("DIR", str(run_dir), why)
+    source = run_dir / "snapshots.npz"
+    if not source.exists():
+        why = "no such file (the scene needs [observers.snapshots])"
+        raise SceneError("snapshots", str(source), why)
     data = read_npz(source, "snapshots")
     frames = [
         f"{kind}_{k}" for k in range(np.size(data.get("steps", ()))) for kind in ("pos", "diam")
@@ -34,7 +39,7 @@ def snapshot_figure(run_dir: Path, out: Path | None = None) -> Path:
         title = f"{int(steps[k]):,} steps\n{len(data[f'pos_{k}'])} particles"
         hopper_panel(ax, (wall_pos, wall_diam), layers, (x_extent, -8, y_top), title)
     fig.tight_layout()
-    target = Path(out) if out is not None else Path(run_dir) / "snapshots.png"
+    target = Path(out) if out is not None else run_dir / "snapshots.png"
     fig.savefig(target, dpi=110)
     plt.close(fig)
     return target
