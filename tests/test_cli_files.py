@@ -107,3 +107,52 @@ def test_plot_of_snapshots_without_a_frame_names_the_array(
     capsys.readouterr()
     assert main(["plot", str(run)]) == 2
     _one_error_line(capsys, str(run / "snapshots.npz"), "'diam_1'")
+
+
+FOLDER_FOR_A_FILE = [
+    "plot",
+    "analyze",
+    "rerun",
+    "rerun-out",
+    "resume",
+    "view-run.rrd",
+    "view-converted",
+    "view-empty",
+    "scene",
+    "sweep-spec",
+    "reproduce-readme",
+]
+
+
+@pytest.mark.parametrize("command", FOLDER_FOR_A_FILE)
+def test_a_folder_where_a_file_belongs_is_called_a_directory(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str
+) -> None:
+    run = tmp_path / "run"
+    assert main(["run", *TINY, "--out", str(run), "--quiet"]) == 0
+    capsys.readouterr()
+    folder = tmp_path / "folder.mcap"
+    args: list[str] = {
+        "plot": ["plot", str(run)],
+        "analyze": ["analyze", str(folder)],
+        "rerun": ["rerun", str(folder), "--out", str(tmp_path / "x.rrd")],
+        "rerun-out": ["rerun", str(run / "run.mcap"), "--out", str(folder)],
+        "resume": ["run", "--resume", str(folder), "--out", str(tmp_path / "more")],
+        "view-run.rrd": ["view", str(folder.parent / "v"), "--web"],
+        "view-converted": ["view", str(run / "run.mcap"), "--web"],
+        "view-empty": ["view", str(folder), "--web"],
+        "scene": ["run", str(tmp_path / "folder.toml"), "--out", str(tmp_path / "s")],
+        "sweep-spec": ["sweep", str(tmp_path / "folder.toml"), "--out", str(tmp_path / "s")],
+        "reproduce-readme": ["reproduce", "--readme", str(folder), "--runs", str(tmp_path / "s")],
+    }[command]
+    named = {
+        "plot": run / "snapshots.npz",
+        "view-run.rrd": tmp_path / "v" / "run.rrd",
+        "view-converted": run / "run-converted.rrd",
+        "scene": tmp_path / "folder.toml",
+        "sweep-spec": tmp_path / "folder.toml",
+    }.get(command, folder)
+    named.mkdir(parents=True)
+    assert main(args) == 2
+    _one_error_line(capsys, str(named), "is a directory")
+    assert not (tmp_path / "s").exists() and not (tmp_path / "more").exists()
