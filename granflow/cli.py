@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, NoReturn
 from . import __version__
 from .errors import GranflowError, SceneError
 from .extras import require
+from .inputs import existing_file
 from .io import write_json
 from .lock import folder_lock
 from .outputs import check_new_file, check_writable_folder, remove, stale_run_files
@@ -225,9 +226,7 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
     What the command line gives besides may change the observers and the steps only."""
     from .record.reader import read_record, resume_from_record
 
-    record_path = Path(args.resume)
-    if not record_path.is_file():
-        raise SceneError("--resume", str(record_path), "no such file")
+    record_path = existing_file(args.resume, "--resume")
     if args.out is None:  # beside the record's folder: runs/fig1 -> runs/fig1-resumed
         args.out = record_path.parent.with_name(record_path.parent.name + "-resumed")
     if args.out.resolve() == record_path.parent.resolve():
@@ -377,8 +376,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _read(path: Path):  # noqa: ANN202 - a RunRecord
     from .record.reader import read_record
 
-    if not Path(path).is_file():
-        raise SceneError("record", str(path), "no such file")
+    existing_file(path, "record")
     try:
         return read_record(path)
     except ValueError as exc:
@@ -418,21 +416,29 @@ def _rerun(args: argparse.Namespace) -> int:
     return 0
 
 
+def _recording_in(target: Path) -> Path:
+    """What ``view`` shows for ``target``: the file itself, or a run folder's run.rrd,
+    run-converted.rrd or run.mcap, the first there; anything else is one line."""
+    if not target.exists():
+        raise SceneError("run", str(target), "no such file or folder")
+    if not target.is_dir():
+        return existing_file(target, "run")
+    for name in ("run.rrd", "run-converted.rrd", "run.mcap"):
+        if (target / name).exists():
+            return existing_file(target / name, "run")
+    why = "is a directory that holds no run.rrd or run.mcap (--no-record?)"
+    raise SceneError("run", str(target), why)
+
+
 def _view(args: argparse.Namespace) -> int:
     from .record import viewer
 
-    target = Path(args.run)
-    if target.is_dir():
-        names = ("run.rrd", "run-converted.rrd", "run.mcap")
-        found = [target / name for name in names if (target / name).is_file()]
-        if not found:
-            raise SceneError("run", str(target), "holds no run.rrd or run.mcap (--no-record?)")
-        target = found[0]
-    if not target.exists():
-        raise SceneError("run", str(target), "no such file or folder")
+    target = _recording_in(Path(args.run))
     if target.suffix == ".mcap":
         converted = target.with_name(f"{target.stem}-converted.rrd")  # as `rerun` writes it
-        if not converted.exists():
+        if converted.exists():
+            existing_file(converted, "run")
+        else:
             from .record.rerun_convert import convert_record
 
             convert_record(_read(target), converted)
@@ -469,8 +475,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     if args.readme is not None:
         if args.quick:
             raise SceneError("--readme", str(args.readme), "a quick reproduce measures nothing")
-        if not args.readme.is_file():
-            raise SceneError("--readme", str(args.readme), "no such file")
+        existing_file(args.readme, "--readme")
         readme_block(args.readme.read_text())
     done = run_all(
         runs_dir, quick=args.quick, only=args.only, workers=args.workers, scheduler=args.scheduler

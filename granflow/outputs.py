@@ -38,7 +38,7 @@ def check_new_file(path: Path, force: bool, field: str = "--out") -> Path:
     path = Path(path)
     check_writable_folder(path.parent, field)
     if path.is_dir():
-        raise SceneError(field, str(path), "is a folder")
+        raise SceneError(field, str(path), "is a directory, not a file")
     if path.exists() and not force:
         raise SceneError(field, str(path), "exists; give --force to replace it")
     return path

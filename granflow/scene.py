@@ -20,6 +20,7 @@ from typing import Any
 
 from .contacts import PRECISIONS
 from .errors import SceneError, require
+from .inputs import existing_file
 from .params import (
     ABSENT,
     Param,
@@ -228,9 +229,7 @@ class Scene:
         if str(name_or_path) in builtin_scene_names():
             data = parse_toml(_builtin_text(str(name_or_path)), f"scene {name_or_path}")
         elif path.suffix == ".toml" or path.exists():
-            if not path.is_file():
-                raise SceneError("scene", str(name_or_path), "no such file")
-            data = parse_toml(path.read_text(), str(path))
+            data = parse_toml(existing_file(path, "scene").read_text(), str(path))
         else:
             known = ", ".join(builtin_scene_names())
             raise SceneError("scene", str(name_or_path), f"unknown scene (built-in: {known})")

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SceneError, require
+from ..inputs import existing_file
 from ..scene import parse_toml
 
 SPEC_KEYS = {
@@ -81,9 +82,10 @@ def load_spec(source: str | Path | dict[str, Any] | Spec) -> Spec:
     if str(source) in builtin_study_names():
         text = builtin_study_text(str(source))
         return parse_spec(parse_toml(text, str(source)), str(source), None)
-    if not path.is_file():
+    if not path.exists():
         known = ", ".join(builtin_study_names())
         raise SceneError("spec", str(source), f"no such file or built-in study ({known})")
+    existing_file(path, "spec")
     return parse_spec(parse_toml(path.read_text(), str(path)), path.stem, path.parent)
 
 
