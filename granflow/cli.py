@@ -6,6 +6,7 @@ Exit codes: 0 success, 2 bad input (nothing written), 3 unstable run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import inspect
 import io
 import sys
@@ -15,7 +16,10 @@ from typing import TYPE_CHECKING, NoReturn
 
 from . import __version__, checkpoint
 from .errors import GranflowError, SceneError
+from .extras import require
+from .inputs import existing_file
 from .io import write_json
+from .lock import folder_lock
 from .outputs import (
     check_new_file,
     check_writable_folder,
@@ -131,7 +135,7 @@ def _parser() -> argparse.ArgumentParser:
     plugins.add_argument("name", nargs="?", help="a plugin's name, e.g. hertz or outlet")
 
     plot = sub.add_parser("plot", help="draw DIR/snapshots.npz as DIR/snapshots.png")
-    plot.add_argument("run_dir", type=Path)
+    plot.add_argument("run_dir", type=Path, metavar="DIR")
 
     analyze = sub.add_parser("analyze", help="the paper's measurements from a run.mcap alone")
     analyze.add_argument("record", type=Path, metavar="RUN.mcap")
@@ -230,9 +234,7 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
     What the command line gives besides may change the observers and the steps only."""
     from .record.reader import read_record, resume_from_record
 
-    record_path = Path(args.resume)
-    if not record_path.is_file():
-        raise SceneError("--resume", str(record_path), "no such file")
+    record_path = existing_file(args.resume, "--resume")
     if args.out is None:  # beside the record's folder: runs/fig1 -> runs/fig1-resumed
         args.out = record_path.parent.with_name(record_path.parent.name + "-resumed")
     if args.out.resolve() == record_path.parent.resolve():
@@ -275,35 +277,38 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        if args.resume is not None:
-            sim, out, steps = _resumed(args)
-        else:
-            scene = _load(args, args.scene or "fig1")
-            if not args.no_record:
-                scene = _with_recorders(scene)
-            out = (
-                args.out
-                if args.out is not None
-                else default_folder("runs", scene.name, "scene.name")
-            )
-            placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
-            sim = Simulation(scene, output_dir=out, placing=placing)
-            steps = scene.steps
-        stale = stale_run_files(out, args.force)
-        sim.check_preflight()
-    for warning in caught:
-        print(f"granflow: warning: {warning.message}", file=sys.stderr)
-    live = _live_viewer(sim, args.view) if args.view else None
-    remove(stale)  # the new run is about to start: nothing of the old one stays beside it
-    out.mkdir(parents=True, exist_ok=True)
-    if not args.quiet and sys.stderr.isatty():
-        sim.observers.append(Progress(steps))
-    sim.start()
-    sim.run(steps)
-    summary = sim.finish()
-    write_json(out / "summary.json", summary)
+    with contextlib.ExitStack() as held:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            if args.resume is not None:
+                sim, out, steps = _resumed(args)
+            else:
+                scene = _load(args, args.scene or "fig1")
+                if not args.no_record:
+                    scene = _with_recorders(scene)
+                out = (
+                    args.out
+                    if args.out is not None
+                    else default_folder("runs", scene.name, "scene.name")
+                )
+                placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
+                sim = Simulation(scene, output_dir=out, placing=placing)
+                steps = scene.steps
+            # The folder is ours for the whole run, before anything in it is looked at or
+            # removed: another run writing there is refused, and keeps its files.
+            held.enter_context(folder_lock(out))
+            stale = stale_run_files(out, args.force)
+            sim.check_preflight()
+        for warning in caught:
+            print(f"granflow: warning: {warning.message}", file=sys.stderr)
+        live = _live_viewer(sim, args.view) if args.view else None
+        remove(stale)  # the new run is about to start: nothing of the old one stays beside it
+        if not args.quiet and sys.stderr.isatty():
+            sim.observers.append(Progress(steps))
+        sim.start()
+        sim.run(steps)
+        summary = sim.finish()
+        write_json(out / "summary.json", summary)
     print(
         f"{sim.scene.name}: {summary['steps']} steps, {summary['particles_remaining']} "
         f"particles left, {summary['particles_discharged']} discharged, "
@@ -376,6 +381,7 @@ def _warn_broken(manager: PluginManager) -> None:
 
 
 def _plot(args: argparse.Namespace) -> int:
+    require("plot", "plot")
     from .plotting.snapshots import snapshot_figure
 
     path = snapshot_figure(args.run_dir)
@@ -386,8 +392,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _read(path: Path):  # noqa: ANN202 - a RunRecord
     from .record.reader import read_record
 
-    if not Path(path).is_file():
-        raise SceneError("record", str(path), "no such file")
+    existing_file(path, "record")
     try:
         return read_record(path)
     except ValueError as exc:
@@ -395,6 +400,7 @@ def _read(path: Path):  # noqa: ANN202 - a RunRecord
 
 
 def _analyze(args: argparse.Namespace) -> int:
+    require("plot", "analyze")  # its figures: refused before anything is written
     from .analysis.report import analyze, write
 
     out = args.out if args.out is not None else Path(args.record).parent / "analysis"
@@ -426,21 +432,29 @@ def _rerun(args: argparse.Namespace) -> int:
     return 0
 
 
+def _recording_in(target: Path) -> Path:
+    """What ``view`` shows for ``target``: the file itself, or a run folder's run.rrd,
+    run-converted.rrd or run.mcap, the first there; anything else is one line."""
+    if not target.exists():
+        raise SceneError("run", str(target), "no such file or folder")
+    if not target.is_dir():
+        return existing_file(target, "run")
+    for name in ("run.rrd", "run-converted.rrd", "run.mcap"):
+        if (target / name).exists():
+            return existing_file(target / name, "run")
+    why = "is a directory that holds no run.rrd or run.mcap (--no-record?)"
+    raise SceneError("run", str(target), why)
+
+
 def _view(args: argparse.Namespace) -> int:
     from .record import viewer
 
-    target = Path(args.run)
-    if target.is_dir():
-        names = ("run.rrd", "run-converted.rrd", "run.mcap")
-        found = [target / name for name in names if (target / name).is_file()]
-        if not found:
-            raise SceneError("run", str(target), "holds no run.rrd or run.mcap (--no-record?)")
-        target = found[0]
-    if not target.exists():
-        raise SceneError("run", str(target), "no such file or folder")
+    target = _recording_in(Path(args.run))
     if target.suffix == ".mcap":
         converted = target.with_name(f"{target.stem}-converted.rrd")  # as `rerun` writes it
-        if not converted.exists():
+        if converted.exists():
+            existing_file(converted, "run")
+        else:
             from .record.rerun_convert import convert_record
 
             convert_record(_read(target), converted)
@@ -454,6 +468,7 @@ def _view(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    require("sweep", "reproduce")
     from .paper import labels, run_all, write_report
     from .paper.readme import block as readme_block
     from .paper.readme import rows_of, update_readme
@@ -476,8 +491,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     if args.readme is not None:
         if args.quick:
             raise SceneError("--readme", str(args.readme), "a quick reproduce measures nothing")
-        if not args.readme.is_file():
-            raise SceneError("--readme", str(args.readme), "no such file")
+        existing_file(args.readme, "--readme")
         readme_block(args.readme.read_text("utf-8"))
     done = run_all(
         runs_dir, quick=args.quick, only=args.only, workers=args.workers, scheduler=args.scheduler
@@ -526,13 +540,11 @@ def _add_sweep_parser(sub: argparse._SubParsersAction) -> None:
 
 def _sweep(args: argparse.Namespace) -> int:
     """``granflow sweep``: list, plot, or run a study and write its tables and plots."""
-    try:
-        from . import study
-        from .plotting import study as plots
-        from .study import beverloo
-    except ImportError as exc:
-        extra = "needs the sweep extra: pip install 'granflow[sweep]'"
-        raise SceneError("sweep", exc.name, extra) from None
+    require("sweep", "sweep")
+    from . import study
+    from .plotting import study as plots
+    from .study import beverloo
+
     if args.list:
         for name in study.builtin_study_names():
             print(f"{name:12s} {study.load_spec(name).description}")

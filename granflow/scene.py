@@ -21,6 +21,7 @@ from typing import Any
 
 from .contacts import PRECISIONS
 from .errors import SceneError, require
+from .inputs import existing_file
 from .params import (
     ABSENT,
     Param,
@@ -256,10 +257,7 @@ class Scene:
         if str(name_or_path) in builtin_scene_names():
             data = parse_toml(_builtin_text(str(name_or_path)), f"scene {name_or_path}")
         elif path.suffix == ".toml" or path.exists():
-            if not path.is_file():
-                what = "is a directory" if path.is_dir() else "no such file"
-                raise SceneError("scene", str(name_or_path), what)
-            data = read_toml_file(path)
+            data = read_toml_file(existing_file(path, "scene"))
         else:
             known = ", ".join(builtin_scene_names())
             raise SceneError("scene", str(name_or_path), f"unknown scene (built-in: {known})")

@@ -7,6 +7,8 @@ import json
 import math
 import os
 import signal
+import subprocess
+import time
 import urllib.request
 from collections import defaultdict
 from pathlib import Path
@@ -178,6 +180,90 @@ def test_view_web_serves_the_run_on_localhost(
         assert (tmp_path / "run-converted.rrd").is_file()
     finally:
         os.killpg(pid, signal.SIGTERM)
+
+
+def _served_pid(capsys: pytest.CaptureFixture[str]) -> int:
+    """The viewer's process id, from the line ``view --web`` prints."""
+    line = capsys.readouterr().out.strip()
+    return int(line.rsplit("kill ", 1)[1].rstrip(")"))
+
+
+def _cpu_s(pid: int) -> float:
+    """User plus system CPU seconds that process ``pid`` has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc/PID/stat")
+def test_a_served_recording_idles_without_a_browser(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _run(tmp_path)
+    assert main(["view", str(tmp_path), "--web"]) == 0
+    pid = _served_pid(capsys)
+    try:
+        time.sleep(2.0)  # past its start
+        before, t0 = _cpu_s(pid), time.monotonic()
+        time.sleep(3.0)
+        used, wall = _cpu_s(pid) - before, time.monotonic() - t0
+        assert used < 0.2 * wall, f"the viewer used {used:.2f} s of CPU in {wall:.2f} s"
+    finally:
+        os.killpg(pid, signal.SIGTERM)
+
+
+def _saved_from(grpc_url: str, path: Path, timeout_s: float = 30.0) -> Path:
+    """What a viewer's server at ``grpc_url`` holds, saved to ``path`` by a Rerun client
+    of its own (on 127.0.0.1, stopped here) once the file has stopped growing."""
+    port = viewer.free_port()
+    saver = subprocess.Popen(
+        [viewer.rerun_binary(), "--bind", viewer.HOST, "--port", str(port)]
+        + ["--save", str(path), grpc_url],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline, size = time.monotonic() + timeout_s, -1
+        while time.monotonic() < deadline:
+            time.sleep(0.5)
+            now = path.stat().st_size if path.is_file() else -1
+            if now > 0 and now == size:
+                return path
+            size = now
+        pytest.fail(f"nothing came from {grpc_url} within {timeout_s:.0f} s")
+    finally:
+        os.killpg(saver.pid, signal.SIGTERM)
+        saver.wait(10)
+
+
+def test_a_served_recording_holds_the_files_recording_and_blueprint(tmp_path: Path) -> None:
+    _run(tmp_path)
+    source = tmp_path / "run.rrd"
+    served = viewer.start_web(source)
+    try:
+        saved = _saved_from(served.grpc_url, tmp_path / "saved.rrd")
+    finally:
+        served.stop()
+    with pytest.warns(Warning, match="no footer"):  # a copy of a stream has no footer
+        stores, got = rr.chunk.RrdReader(saved), _contents(saved)
+    original, sent = rr.chunk.RrdReader(source), _contents(source)
+    assert stores.recordings() == original.recordings()  # one recording, the file's
+    assert len(stores.blueprints()) == len(original.blueprints()) == 1
+    assert sorted(sent) == sorted(got)
+    for entity, values in sent.items():
+        assert sorted(values, key=str) == sorted(got[entity], key=str), entity
+        assert all(_same(v, got[entity][key]) for key, v in values.items()), entity
+
+
+def test_view_of_a_damaged_recording_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    damaged = tmp_path / "run.rrd"
+    damaged.write_bytes(b"not a recording")
+    assert main(["view", str(damaged), "--web"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(damaged) in err[0] and "not a Rerun recording" in err[0]
 
 
 def test_run_view_needs_the_rerun_recording(capsys: pytest.CaptureFixture[str]) -> None:

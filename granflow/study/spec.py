@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SceneError, require
+from ..inputs import existing_file
 from ..scene import parse_toml, read_toml_file
 
 SPEC_KEYS = {
@@ -81,12 +82,10 @@ def load_spec(source: str | Path | dict[str, Any] | Spec) -> Spec:
     if str(source) in builtin_study_names():
         text = builtin_study_text(str(source))
         return parse_spec(parse_toml(text, str(source)), str(source), None)
-    if path.is_dir():
-        raise SceneError("spec", str(source), "is a directory")
-    if not path.is_file():
+    if not path.exists():
         known = ", ".join(builtin_study_names())
         raise SceneError("spec", str(source), f"no such file or built-in study ({known})")
-    return parse_spec(read_toml_file(path), path.stem, path.parent)
+    return parse_spec(read_toml_file(existing_file(path, "spec")), path.stem, path.parent)
 
 
 def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Spec:
