@@ -134,8 +134,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     plugins.add_argument("name", nargs="?", help="a plugin's name, e.g. hertz or outlet")
 
-    plot = sub.add_parser("plot", help="draw DIR/snapshots.npz as DIR/snapshots.png")
+    plot = sub.add_parser(
+        "plot",
+        help="draw DIR/snapshots.npz as DIR/snapshots.png; with more run folders of the same "
+        "scene, each panel also gives their mean count and its seed standard error",
+    )
     plot.add_argument("run_dir", type=Path, metavar="DIR")
+    plot.add_argument("ensemble", type=Path, nargs="*", metavar="DIR", help="more runs")
 
     analyze = sub.add_parser("analyze", help="the paper's measurements from a run.mcap alone")
     analyze.add_argument("record", type=Path, metavar="RUN.mcap")
@@ -384,7 +389,8 @@ def _plot(args: argparse.Namespace) -> int:
     require("plot", "plot")
     from .plotting.snapshots import snapshot_figure
 
-    path = snapshot_figure(args.run_dir)
+    runs = [args.run_dir, *args.ensemble] if args.ensemble else []
+    path = snapshot_figure(args.run_dir, ensemble=runs)
     print(f"wrote {path}")
     return 0
 

@@ -7,46 +7,16 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..ensemble import Estimate, number, seed_list
 from .runs import Reproduction, RunResult
 
 AGREE_SIGMAS = 2.0  # two numbers agree when they differ by less than this many errors
 HIGH_BAND_MIN_RATIO = 2.0  # a high-band slope needs a band of a factor 2 in frequency or more
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """A mean over seeds, its seed standard error (None below two values) and n."""
-
-    mean: float | None
-    sem: float | None
-    n: int
-
-    @classmethod
-    def of(cls, values: list[Any]) -> Estimate:
-        """The estimate from the finite numbers among ``values`` (bools count as 0/1)."""
-        a = np.array([float(v) for v in values if number(v)], float)
-        if not len(a):
-            return cls(None, None, 0)
-        sem = float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else None
-        return cls(float(a.mean()), sem, len(a))
-
-    def text(self, digits: int = 3) -> str:
-        """``mean ± sem`` (``mean`` alone from one value, ``n/a`` from none)."""
-        if self.mean is None:
-            return "n/a"
-        if self.sem is None:
-            return f"{self.mean:.{digits}g}"
-        return f"{self.mean:.{digits}g} ± {self.sem:.2g}"
-
-
-def number(value: Any) -> bool:
-    return isinstance(value, int | float) and math.isfinite(float(value))
 
 
 def agree(a: Estimate, b: Estimate | tuple[float, float]) -> bool | None:
@@ -56,21 +26,6 @@ def agree(a: Estimate, b: Estimate | tuple[float, float]) -> bool | None:
     if a.mean is None or a.sem is None or mean_b is None or err_b is None:
         return None
     return abs(a.mean - mean_b) < AGREE_SIGMAS * math.hypot(a.sem, err_b)
-
-
-def seed_list(seeds: list[int]) -> str:
-    """Seeds as runs of consecutive numbers.
-
-    >>> seed_list([1, 2, 3, 5, 7, 8])
-    '1–3, 5, 7–8'
-    """
-    parts: list[str] = []
-    for seed in sorted(seeds):
-        if parts and parts[-1].split("–")[-1] == str(seed - 1):
-            parts[-1] = f"{parts[-1].split('–')[0]}–{seed}"
-        else:
-            parts.append(str(seed))
-    return ", ".join(parts)
 
 
 def seeds_text(result: RunResult, runs: list[dict[str, Any]] | None = None) -> str:

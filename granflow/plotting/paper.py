@@ -187,7 +187,10 @@ def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any
     for label in ("fig1", "fig4"):  # the scenes' own snapshot steps (Fig. 1: 0, 10k, 100k, 140k)
         if label in runs and (runs[label].run_dir / "snapshots.npz").is_file():
             path = out_dir / f"{label}_snapshots.png"
-            written.append(snapshot_figure(runs[label].run_dir, path))
+            result = runs[label]
+            seeds = [result.run_dir.parent / r["key"] for r in result.ok]
+            ensemble = [d for d in seeds if (d / "snapshots.npz").is_file()]
+            written.append(snapshot_figure(result.run_dir, path, ensemble))
     for (label, name), target in COPIES.items():
         if target in {p.name for p in written}:
             continue

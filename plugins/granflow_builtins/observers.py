@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from granflow import Observer, Simulation
+from granflow.bits import platform_key
 from granflow.errors import SceneError, require
 from granflow.io import atomic_write
 from granflow.params import Param, array_of, declare, integer, optional, text
@@ -68,6 +69,9 @@ class Snapshots(Observer):
         if simulation.output_dir is None:
             return
         arrays: dict[str, np.ndarray] = {
+            "scene": np.array(simulation.scene.name),  # which run this is, for the figure
+            "seed": np.array(simulation.scene.seed),
+            "platform": np.array(platform_key()),
             "steps": np.array([f["step"] for f in self.frames]),
             "times": np.array([f["t"] for f in self.frames]),
             "wall_pos": self.walls[0],
