@@ -18,66 +18,45 @@ def _lines(capsys: pytest.CaptureFixture[str]) -> list[str]:
     return capsys.readouterr().err.strip().splitlines()
 
 
-def test_explicit_particles_outside_the_hopper_are_warned_about(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+WARNED = [  # what the run goes on with, and the field and the words of its one warning
+    (
+        "particles.positions=[[0.0, 5.0], [40.0, 5.0], [-30.0, 2.0], [0.0, -3.0]]",
+        "particles.positions",
+        ["3 of 4", "[40.0, 5.0]"],
+    ),
+    ("particles.width=0.48", "particles.width", ["0.1 d0"]),
+    ("sources.outlet.opens_at=0.00131", "sources.outlet.opens_at", ["step 7", "0.0014"]),
+    ("observers.snapshots.at=[0, 10, 100]", "observers.snapshots.at", ["100", "not be kept"]),
+]
+REFUSED = [  # what cannot give what was asked, and the words of its one error
+    (["particles.positions=[]"], ["particles.positions = []", "nothing to simulate"]),
+    (["hopper.height=8", "sources.refill.every=10"], ["sources.refill.band", "give band"]),
+    (["observers.snapshots.at=[100, 200]"], ["observers.snapshots.at = [100, 200]", "step 20"]),
+]
+
+
+@pytest.mark.parametrize(("override", "field", "fragments"), WARNED)
+def test_what_the_run_goes_on_with_is_warned_about(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    override: str,
+    field: str,
+    fragments: list[str],
 ) -> None:
-    positions = "particles.positions=[[0.0, 5.0], [40.0, 5.0], [-30.0, 2.0], [0.0, -3.0]]"
-    code = main([*TINY, "--set", positions, "--out", str(tmp_path / "run")])
-    assert code == 0
-    warned = [line for line in _lines(capsys) if "particles.positions" in line]
-    assert len(warned) == 1 and "3 of 4" in warned[0] and "[40.0, 5.0]" in warned[0], warned
+    assert main([*TINY, "--set", override, "--out", str(tmp_path / "run")]) == 0
+    warned = [line for line in _lines(capsys) if field in line]
+    assert len(warned) == 1 and all(f in warned[0] for f in fragments), warned
 
 
-def test_no_particles_at_all_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main([*TINY, "--set", "particles.positions=[]", "--out", str(tmp_path / "r")]) == 2
+@pytest.mark.parametrize(("overrides", "fragments"), REFUSED)
+def test_what_cannot_be_given_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], overrides: list[str], fragments: list[str]
+) -> None:
+    sets = [arg for override in overrides for arg in ("--set", override)]
+    assert main([*TINY, *sets, "--out", str(tmp_path / "run")]) == 2
     (line,) = _lines(capsys)
-    assert "particles.positions = []" in line and "nothing to simulate" in line
-    assert not (tmp_path / "r").exists()
-
-
-def test_a_width_past_the_truncation_says_so(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    assert main([*TINY, "--set", "particles.width=0.48", "--out", str(tmp_path / "r")]) == 0
-    warned = [line for line in _lines(capsys) if "particles.width" in line]
-    assert len(warned) == 1 and "0.1 d0" in warned[0], warned
-
-
-def test_a_gate_time_between_steps_says_when_it_opens(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    args = [*TINY, "--set", "sources.outlet.opens_at=0.00131", "--out", str(tmp_path / "r")]
-    assert main(args) == 0
-    warned = [line for line in _lines(capsys) if "sources.outlet.opens_at" in line]
-    assert len(warned) == 1 and "step 7" in warned[0] and "0.0014" in warned[0], warned
-
-
-def test_a_default_refill_band_that_is_empty_is_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    args = [*TINY, "--set", "hopper.height=8", "--set", "sources.refill.every=10"]
-    assert main([*args, "--out", str(tmp_path / "r")]) == 2
-    (line,) = _lines(capsys)
-    assert "sources.refill.band" in line and "give band" in line, line
-
-
-def test_snapshots_that_all_lie_past_the_end_are_refused(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    args = [*TINY, "--set", "observers.snapshots.at=[100, 200]", "--out", str(tmp_path / "r")]
-    assert main(args) == 2
-    (line,) = _lines(capsys)
-    assert "observers.snapshots.at = [100, 200]" in line and "step 20" in line, line
-    assert not (tmp_path / "r").exists()
-
-
-def test_snapshots_partly_past_the_end_are_named_in_a_warning(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    args = [*TINY, "--set", "observers.snapshots.at=[0, 10, 100]", "--out", str(tmp_path / "r")]
-    assert main(args) == 0
-    warned = [line for line in _lines(capsys) if "observers.snapshots.at" in line]
-    assert len(warned) == 1 and "100" in warned[0] and "not be kept" in warned[0], warned
+    assert all(f in line for f in fragments), line
+    assert not (tmp_path / "run").exists()
 
 
 @pytest.mark.parametrize(

@@ -19,18 +19,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_hash_pinned import STEPS  # the same scenes and steps as the pins
 
 import granflow
 
-STEPS = {
-    "small_hopper": 5000,
-    "two_discs": 4000,
-    "slope": 3000,
-    "fig1": 20000,
-    "fig2": 4000,
-    "fig3": 4000,
-    "fig4": 6000,
-}
 EXPLICIT = {"two_discs", "slope"}  # no random draw: the seed changes nothing
 ENSEMBLE = range(1, 17)
 SPREAD = 5.0  # seed standard deviations: a false alarm well below 1e-4 per number
