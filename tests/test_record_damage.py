@@ -1,0 +1,159 @@
+"""A run record damaged in the middle: a few bytes changed in an early chunk or inside the
+last checkpoint, in a complete file (with its summary section) and in one cut short by a
+killed writer (without it). What is intact is used, and a resumed run matches the straight
+run bit for bit."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from granflow.cli import main
+from granflow.record.schema import checkpoint_name
+
+STEPS = 2000  # the recorded run: checkpoints at 0, 500, 1000, 1500 and 2000
+RECORDING = [
+    "--quiet",
+    "--no-record",
+    "--set",
+    "observers.mcap.checkpoint_every=500",
+    "--set",
+    "observers.mcap.frames_every=20",
+    "--set",
+    "observers.mcap.chunk_size=8192",  # about a hundred chunks
+]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where a complete record's chunks and attachments lie (from its summary section)."""
+
+    chunks: list[tuple[int, int]]  # (offset of the record, length of the record)
+    attachments: dict[str, tuple[int, int]]
+
+
+def _layout(path: Path) -> Layout:
+    with open(path, "rb") as handle:
+        summary = make_reader(handle).get_summary()
+    assert summary is not None
+    chunks = sorted((c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes)
+    attachments = {a.name: (a.offset, a.length) for a in summary.attachment_indexes}
+    return Layout(chunks, attachments)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``rec``: a recorded run of STEPS steps; ``longer``: the same scene run 500 steps
+    further without a record."""
+    root = tmp_path_factory.mktemp("damage")
+    assert (
+        main(["run", "small_hopper", "--steps", str(STEPS), "--out", str(root / "rec")] + RECORDING)
+        == 0
+    )
+    longer = ["run", "small_hopper", "--steps", str(STEPS + 500), "--out", str(root / "longer")]
+    assert main([*longer, "--quiet", "--no-record"]) == 0
+    return root
+
+
+def _hash(folder: Path) -> str:
+    return json.loads((folder / "summary.json").read_text())["state_sha256"]
+
+
+def _flip(data: bytearray, offset: int, count: int = 32) -> None:
+    """Change ``count`` bytes from ``offset`` on."""
+    data[offset : offset + count] = bytes(b ^ 0xFF for b in data[offset : offset + count])
+
+
+def _checkpoint(layout: Layout, step: int) -> tuple[int, int]:
+    return layout.attachments[checkpoint_name(step)]
+
+
+def _cut_after(data: bytearray, layout: Layout, step: int) -> bytearray:
+    """The file a writer killed halfway through the chunk after checkpoint ``step`` leaves."""
+    offset, length = _checkpoint(layout, step)
+    start, size = next(c for c in layout.chunks if c[0] > offset + length)
+    return data[: start + size // 2]
+
+
+def _resume(path: Path, steps: int, out: Path, capsys: pytest.CaptureFixture[str]) -> list[str]:
+    code = main(["run", "--resume", str(path), "--steps", str(steps), "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 0, err
+    return err
+
+
+@pytest.mark.parametrize("where", ["inside", "at_its_start"])
+@pytest.mark.parametrize("ending", ["complete", "killed"])
+def test_resume_past_a_damaged_early_chunk(
+    runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], ending: str, where: str
+) -> None:
+    record = runs / "rec" / "run.mcap"
+    layout = _layout(record)
+    data = bytearray(record.read_bytes())
+    start, length = layout.chunks[5]  # frames of the first hundred steps
+    _flip(data, start + (length // 2 if where == "inside" else 0))
+    if ending == "killed":
+        data, newest, final, straight = _cut_after(data, layout, 1500), 1500, STEPS, "rec"
+    else:
+        newest, final, straight = STEPS, STEPS + 500, "longer"
+    damaged = tmp_path / "run.mcap"
+    damaged.write_bytes(data)
+
+    err = _resume(damaged, final - newest, tmp_path / "resumed", capsys)
+    assert _hash(tmp_path / "resumed") == _hash(runs / straight)
+    assert len(err) == 1 and err[0].startswith("granflow: warning: "), err
+    assert "damaged" in err[0] and f"step {newest}" in err[0] and f"byte {start}" in err[0]
+
+
+@pytest.mark.parametrize("ending", ["complete", "killed"])
+def test_resume_from_the_newest_intact_checkpoint(
+    runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], ending: str
+) -> None:
+    record = runs / "rec" / "run.mcap"
+    layout = _layout(record)
+    data = bytearray(record.read_bytes())
+    last = STEPS if ending == "complete" else 1500
+    if ending == "killed":
+        data = _cut_after(data, layout, last)
+    offset, length = _checkpoint(layout, last)
+    _flip(data, offset + length // 2)  # inside the checkpoint's data
+    damaged = tmp_path / "run.mcap"
+    damaged.write_bytes(data)
+
+    resumed_from = last - 500
+    err = _resume(damaged, STEPS - resumed_from, tmp_path / "resumed", capsys)
+    assert _hash(tmp_path / "resumed") == _hash(runs / "rec")
+    assert len(err) == 1 and err[0].startswith("granflow: warning: "), err
+    assert f"checkpoint at step {last}" in err[0] and f"step {resumed_from}" in err[0]
+
+
+def test_a_killed_record_resumes_as_before(
+    runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    record = runs / "rec" / "run.mcap"
+    cut = tmp_path / "run.mcap"
+    cut.write_bytes(_cut_after(bytearray(record.read_bytes()), _layout(record), 1500))
+    assert _resume(cut, STEPS - 1500, tmp_path / "resumed", capsys) == []  # nothing to say
+    assert _hash(tmp_path / "resumed") == _hash(runs / "rec")
+
+
+def test_no_intact_checkpoint_is_one_line(
+    runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    record = runs / "rec" / "run.mcap"
+    layout = _layout(record)
+    data = bytearray(record.read_bytes())
+    for step in range(0, STEPS + 1, 500):
+        offset, length = _checkpoint(layout, step)
+        _flip(data, offset + length // 2)
+    damaged = tmp_path / "run.mcap"
+    damaged.write_bytes(data)
+    code = main(["run", "--resume", str(damaged), "--steps", "10", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("granflow: error: --resume"), err
+    assert "no intact checkpoint" in err[0] and f"step {STEPS}" in err[0]
+    assert not (tmp_path / "r").exists()
