@@ -218,9 +218,10 @@ def _with_recorders(scene: Scene) -> Scene:
 
 
 def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
-    """A simulation continuing the record ``args.resume``, its output folder and steps.
+    """A simulation continuing the record ``args.resume`` from its newest intact
+    checkpoint (a warning says what a damaged record lost), its output folder and steps.
     What the command line gives besides may change the observers and the steps only."""
-    from .record.reader import read_record, resume_from_record
+    from .record.reader import read_record
 
     record_path = Path(args.resume)
     if not record_path.is_file():
@@ -231,7 +232,7 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
         raise SceneError("--out", str(args.out), "is the folder of the record being resumed")
     try:
         record = read_record(record_path)
-        blob = resume_from_record(record_path)
+        blob = record.last_checkpoint()
     except (ValueError, LookupError) as exc:
         raise SceneError("--resume", str(record_path), str(exc)) from None
     recorded = Scene(record.info.scene)
@@ -251,6 +252,12 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
             remove_key(data, key)
         scene = Scene(data)
     sim = Simulation.from_checkpoint(blob, output_dir=args.out, scene=scene)
+    if record.recovery.damaged:
+        warnings.warn(
+            f"{record_path} is {record.recovery.describe()}; resuming from step {sim.step}, "
+            "the newest intact checkpoint",
+            stacklevel=2,
+        )
     steps = args.steps if args.steps is not None else sim.scene.steps - sim.step
     if steps <= 0:
         raise SceneError(

@@ -157,3 +157,45 @@ def test_no_intact_checkpoint_is_one_line(
     assert code == 2 and len(err) == 1 and err[0].startswith("granflow: error: --resume"), err
     assert "no intact checkpoint" in err[0] and f"step {STEPS}" in err[0]
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("ending", ["complete", "killed"])
+def test_damage_anywhere_leaves_only_true_records(runs: Path, tmp_path: Path, ending: str) -> None:
+    """Wherever 32 bytes change, what is read is what was written (or the file is refused
+    in one ValueError, if the run's identity is lost): never a frame or checkpoint that
+    differs from the original."""
+    import numpy as np
+
+    from granflow.record.reader import read_record
+
+    record = runs / "rec" / "run.mcap"
+    layout = _layout(record)
+    original = bytearray(record.read_bytes())
+    if ending == "killed":
+        original = _cut_after(original, layout, 1500)
+    whole = tmp_path / "whole.mcap"
+    whole.write_bytes(original)
+    truth = read_record(whole)
+    frames = {f.step: f for f in truth.frames()}
+    blobs = dict(truth.checkpoints())
+    damaged = tmp_path / "run.mcap"
+    seen = 0  # damage found (bytes the reader does not use may change unseen)
+    for offset in np.linspace(8, len(original) - 32, 41).astype(int):
+        data = bytearray(original)
+        _flip(data, int(offset))
+        damaged.write_bytes(data)
+        try:
+            got = read_record(damaged)
+        except ValueError as exc:
+            assert "no granflow run information" in str(exc) or "not an MCAP" in str(exc)
+            continue
+        seen += bool(got.recovery.damaged)
+        steps = [f.step for f in got.frames()]
+        assert steps == sorted(steps) and set(steps) <= set(frames)
+        for frame in got.frames():
+            np.testing.assert_array_equal(frame.pos, frames[frame.step].pos)
+            np.testing.assert_array_equal(frame.ids, frames[frame.step].ids)
+        for step, blob in got.checkpoints():
+            assert blob == blobs[step]
+        assert len(list(got.events())) <= len(list(truth.events()))
+    assert seen >= 30

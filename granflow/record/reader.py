@@ -1,4 +1,5 @@
-"""Reading a run record: what a granflow MCAP file holds, complete or cut short by a kill."""
+"""Reading a run record: what a granflow MCAP file holds, complete, cut short by a kill or
+damaged in the middle (``recovery`` finds the intact records)."""
 
 from __future__ import annotations
 
@@ -27,7 +28,6 @@ from .recovery import (
 )
 from .schema import (
     CHECKPOINT_MEDIA_TYPE,
-    CHECKPOINT_PREFIX,
     METADATA_RUN,
     METADATA_SUMMARY,
     TOPIC_EVENTS,
@@ -36,6 +36,7 @@ from .schema import (
     TOPIC_STATS,
     TOPIC_WALL_SEGMENTS,
     TOPIC_WALLS,
+    checkpoint_step,
 )
 
 
@@ -46,11 +47,12 @@ def _segments(doc: dict[str, Any]) -> np.ndarray:
 
 
 class RunRecord:
-    """A granflow run record read from an MCAP file, complete or cut short.
+    """A granflow run record read from an MCAP file, complete, cut short or damaged.
 
     ``info`` identifies the run; ``frames``, ``events``, ``statistics`` and
-    ``wall_segments`` iterate over what was recovered, in order; ``checkpoints`` lists the
-    checkpoint blobs; ``recovery`` says how much of the file was usable.
+    ``wall_segments`` iterate over what was recovered intact, in order; ``checkpoints``
+    lists the intact checkpoint blobs; ``recovery`` says how much of the file was usable
+    and what was damaged.
     """
 
     def __init__(self, path: Path, found: Scan, recovery: Recovery) -> None:
@@ -85,7 +87,8 @@ class RunRecord:
 
     @classmethod
     def open(cls, path: str | os.PathLike[str]) -> RunRecord:
-        """Read the record at ``path``; a truncated file yields what it holds intact."""
+        """Read the record at ``path``; a truncated or damaged file yields what it holds
+        intact."""
         path = Path(path)
         return cls(path, *scan(path))
 
@@ -101,7 +104,7 @@ class RunRecord:
         return None if values is None else {k: json.loads(v) for k, v in values.items()}
 
     def __repr__(self) -> str:
-        state = "complete" if self.complete else f"recovered ({self.recovery.stopped})"
+        state = "complete" if self.recovery.intact else self.recovery.describe()
         return f"RunRecord({str(self.path)!r}, run {self.info.run_id}, {state})"
 
     # -- messages ---------------------------------------------------------------------------
@@ -185,24 +188,32 @@ class RunRecord:
 
     def _checkpoint_refs(self) -> list[tuple[int, AttachmentRef]]:
         refs = [
-            (int(a.name[len(CHECKPOINT_PREFIX) :].split(".")[0]), a)
+            (step, a)
             for a in self._scan.attachments
-            if a.media_type == CHECKPOINT_MEDIA_TYPE and a.name.startswith(CHECKPOINT_PREFIX)
+            if a.media_type == CHECKPOINT_MEDIA_TYPE
+            and (step := checkpoint_step(a.name)) is not None
         ]
         return sorted(refs, key=lambda item: item[0])
 
     def checkpoint_steps(self) -> list[int]:
-        """Steps of the recovered checkpoints, without reading their blobs."""
+        """Steps of the intact checkpoints, without reading their blobs."""
         return [step for step, _ in self._checkpoint_refs()]
 
     def checkpoints(self) -> list[tuple[int, bytes]]:
-        """(step, blob) of every recovered checkpoint, by step."""
+        """(step, blob) of every intact checkpoint, by step."""
         return [(step, self._attachment_data(ref)) for step, ref in self._checkpoint_refs()]
 
     def last_checkpoint(self) -> bytes:
-        """The blob of the latest checkpoint; raises LookupError if none was recovered."""
+        """The blob of the newest intact checkpoint; raises LookupError if there is none
+        (saying how many were damaged)."""
         refs = self._checkpoint_refs()
         if not refs:
+            damaged = self.recovery.damaged_checkpoints()
+            if damaged:
+                raise LookupError(
+                    f"{self.path}: no intact checkpoint recovered "
+                    f"({len(damaged)} damaged, the newest at step {damaged[-1]})"
+                )
             raise LookupError(f"{self.path}: no checkpoint recovered")
         return self._attachment_data(refs[-1][1])
 
@@ -213,6 +224,6 @@ def read_record(path: str | os.PathLike[str]) -> RunRecord:
 
 
 def resume_from_record(path: str | os.PathLike[str]) -> bytes:
-    """The latest checkpoint blob in the record at ``path``, for
+    """The newest intact checkpoint blob in the record at ``path``, for
     ``Simulation.from_checkpoint``; raises LookupError if the record holds none."""
     return RunRecord.open(path).last_checkpoint()

@@ -83,6 +83,13 @@ def checkpoint_name(step: int) -> str:
     return f"{CHECKPOINT_PREFIX}{step:012d}.npz"
 
 
+def checkpoint_step(name: str) -> int | None:
+    """The step of a checkpoint's attachment name (``checkpoint_name``); None for any other
+    name."""
+    digits = name.removeprefix(CHECKPOINT_PREFIX).removesuffix(".npz")
+    return int(digits) if name.startswith(CHECKPOINT_PREFIX) and digits.isdigit() else None
+
+
 def file_descriptor_set(message_class: Any) -> bytes:
     """The serialized FileDescriptorSet of a generated protobuf message class: its file and
     every file it depends on, dependencies first (the schema data of an MCAP channel)."""
