@@ -199,3 +199,42 @@ def test_damage_anywhere_leaves_only_true_records(runs: Path, tmp_path: Path, en
             assert blob == blobs[step]
         assert len(list(got.events())) <= len(list(truth.events()))
     assert seen >= 30
+
+
+@pytest.mark.parametrize("command", ["analyze", "rerun"])
+def test_analyze_and_rerun_say_how_much_they_used(
+    runs: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str
+) -> None:
+    record = runs / "rec" / "run.mcap"
+    layout = _layout(record)
+    whole = bytearray(record.read_bytes())
+    start, length = layout.chunks[5]
+    damaged = bytearray(whole)
+    _flip(damaged, start + length // 2)
+    cut = len(_cut_after(whole, layout, 1500))
+    kept = sum(1 for offset, size in layout.chunks if offset + size <= cut)  # before the cut
+    said = {}
+    for name, data in (
+        ("damaged", damaged),
+        ("killed", _cut_after(whole, layout, 1500)),
+        ("killed_damaged", _cut_after(damaged, layout, 1500)),
+    ):
+        path = tmp_path / f"{name}.mcap"
+        path.write_bytes(data)
+        out = tmp_path / (f"{name}.rrd" if command == "rerun" else name)
+        assert main([command, str(path), "--out", str(out)]) == 0
+        err = capsys.readouterr().err.splitlines()
+        assert all(line.startswith("granflow: warning: ") for line in err), err
+        about = [line for line in err if str(path) in line]  # analyze says more besides
+        assert len(about) == 1 and about[0].startswith(f"granflow: warning: {path} "), err
+        said[name] = about[0]
+    total = len(layout.chunks)
+    assert (
+        f"used {total - 1} of {total} chunks; 1 damaged chunk skipped at byte {start}"
+        in (said["damaged"])
+    )
+    assert "killed" not in said["damaged"] and "cut short" not in said["damaged"]
+    assert "cut short" in said["killed"] and f"used {kept} chunks" in said["killed"]
+    assert "damaged" not in said["killed"]
+    both = said["killed_damaged"]
+    assert "cut short" in both and f"used {kept - 1} chunks" in both and f"byte {start}" in both
