@@ -375,14 +375,22 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _read(path: Path):  # noqa: ANN202 - a RunRecord
+    """The record at ``path``; one warning line says how much of it is used when it was cut
+    short (a killed writer) or is damaged."""
     from .record.reader import read_record
 
     if not Path(path).is_file():
         raise SceneError("record", str(path), "no such file")
     try:
-        return read_record(path)
+        record = read_record(path)
     except ValueError as exc:
         raise SceneError("record", str(path), str(exc)) from None
+    if not record.recovery.intact:
+        print(
+            f"granflow: warning: {path} is {record.recovery.describe()}; using what is intact",
+            file=sys.stderr,
+        )
+    return record
 
 
 def _analyze(args: argparse.Namespace) -> int:
@@ -391,12 +399,6 @@ def _analyze(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path(args.record).parent / "analysis"
     check_writable_folder(out)
     record = _read(args.record)
-    if not record.complete:
-        print(
-            f"granflow: warning: {args.record} is incomplete (a killed run); "
-            "analysing what was recovered",
-            file=sys.stderr,
-        )
     analysis = analyze(record)
     warning = analysis.results.get("measurement_warning")
     if warning:
