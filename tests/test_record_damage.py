@@ -238,3 +238,26 @@ def test_analyze_and_rerun_say_how_much_they_used(
     assert "damaged" not in said["killed"]
     both = said["killed_damaged"]
     assert "cut short" in both and f"used {kept - 1} chunks" in both and f"byte {start}" in both
+
+
+def test_a_killed_record_damaged_in_its_first_chunk_keeps_its_messages(
+    runs: Path, tmp_path: Path
+) -> None:
+    """The first chunk is where the channels are declared: without a summary section to
+    repeat them, the messages of every later chunk must still be readable."""
+    from granflow.record.reader import read_record
+
+    record = runs / "rec" / "run.mcap"
+    layout = _layout(record)
+    whole = _cut_after(bytearray(record.read_bytes()), layout, 1500)
+    damaged = bytearray(whole)
+    start, length = layout.chunks[0]
+    _flip(damaged, start + length // 2)
+    (tmp_path / "whole.mcap").write_bytes(whole)
+    (tmp_path / "damaged.mcap").write_bytes(damaged)
+    truth, got = read_record(tmp_path / "whole.mcap"), read_record(tmp_path / "damaged.mcap")
+    assert [d.offset for d in got.recovery.damaged] == [start]
+    steps = [f.step for f in truth.frames()]
+    assert [f.step for f in got.frames()] == steps and len(steps) > 50
+    assert [s.step for s in got.statistics()] == [s.step for s in truth.statistics()]
+    assert list(got.events()) == list(truth.events())
