@@ -3,7 +3,9 @@
 Every write goes straight to the operating system (no user-space buffer), and the chunk in
 progress is closed before each checkpoint (and the file synced after it), so a run killed at
 any moment loses at most the open chunk. The file only ever grows, so what a kill leaves is
-a prefix of the file an uninterrupted run would have written (``recovery`` reads it).
+a prefix of the file an uninterrupted run would have written (``recovery`` reads it). Each
+schema and channel is also written outside the chunks, as it is declared, so that a damaged
+chunk never takes the declarations that later chunks' messages need.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mcap.data_stream import RecordBuilder
+from mcap.records import Channel, Schema
 from mcap.writer import CompressionType, Writer
 
 from .. import __version__
@@ -99,22 +103,42 @@ class RecordWriter:
         self._mcap.start(profile="", library=f"granflow {__version__}")
         self.closed = False
         if frame_encoding == "protobuf":
-            cloud = self._mcap.register_schema(POINT_CLOUD, "protobuf", POINT_CLOUD_DESCRIPTOR)
+            cloud = self._schema(POINT_CLOUD, "protobuf", POINT_CLOUD_DESCRIPTOR)
         else:
-            cloud = self._mcap.register_schema(
-                POINT_CLOUD, "jsonschema", to_json(POINT_CLOUD_JSON_SCHEMA)
-            )
+            cloud = self._schema(POINT_CLOUD, "jsonschema", to_json(POINT_CLOUD_JSON_SCHEMA))
         self._channels: dict[str, int] = {}
         for topic in (TOPIC_PARTICLES, TOPIC_WALLS):
-            self._channels[topic] = self._mcap.register_channel(topic, frame_encoding, cloud)
+            self._channels[topic] = self._channel(topic, frame_encoding, cloud)
         for topic, doc in (
             (TOPIC_WALL_SEGMENTS, SEGMENTS_SCHEMA),
             (TOPIC_EVENTS, EVENT_SCHEMA),
             (TOPIC_STATS, STATS_SCHEMA),
         ):
-            schema = self._mcap.register_schema(doc["title"], "jsonschema", to_json(doc))
-            self._channels[topic] = self._mcap.register_channel(topic, "json", schema)
+            schema = self._schema(doc["title"], "jsonschema", to_json(doc))
+            self._channels[topic] = self._channel(topic, "json", schema)
         self._measurement_schema: int | None = None
+
+    def _schema(self, name: str, encoding: str, data: bytes) -> int:
+        """Declare a schema (in the chunk that first uses it, and outside the chunks)."""
+        schema_id = self._mcap.register_schema(name, encoding, data)
+        self._outside_chunks(Schema(id=schema_id, name=name, encoding=encoding, data=data))
+        return schema_id
+
+    def _channel(self, topic: str, encoding: str, schema_id: int) -> int:
+        """Declare a channel (in the chunk that first uses it, and outside the chunks)."""
+        channel_id = self._mcap.register_channel(topic, encoding, schema_id)
+        channel = Channel(
+            id=channel_id, topic=topic, message_encoding=encoding, schema_id=schema_id, metadata={}
+        )
+        self._outside_chunks(channel)
+        return channel_id
+
+    def _outside_chunks(self, record: Schema | Channel) -> None:
+        """Write a record into the data section now; the MCAP writer holds nothing unwritten
+        outside its chunk between two calls, so this lands between whole records."""
+        builder = RecordBuilder()
+        record.write(builder)
+        self._file.write(builder.end())
 
     def _message(self, topic: str, step: int, t: float, data: bytes) -> None:
         ns = time_ns(t)
@@ -177,12 +201,10 @@ class RecordWriter:
         channel = TOPIC_MEASUREMENTS + topic
         if channel not in self._channels:
             if self._measurement_schema is None:
-                self._measurement_schema = self._mcap.register_schema(
+                self._measurement_schema = self._schema(
                     MEASUREMENT_SCHEMA["title"], "jsonschema", to_json(MEASUREMENT_SCHEMA)
                 )
-            self._channels[channel] = self._mcap.register_channel(
-                channel, "json", self._measurement_schema
-            )
+            self._channels[channel] = self._channel(channel, "json", self._measurement_schema)
         doc = {"step": step, "t": t} | {k: v for k, v in values.items() if k not in ("step", "t")}
         self._message(channel, step, t, to_json(doc))
 
