@@ -10,6 +10,7 @@ chunk never takes the declarations that later chunks' messages need.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from pathlib import Path
@@ -52,18 +53,37 @@ from .schema import (
 
 class _DirectFile:
     """A binary file without a user-space buffer: each write reaches the operating system at
-    once, so a process killed right after a write has lost nothing of it."""
+    once, so a process killed right after a write has lost nothing of it.
+
+    A write the system refuses (a full disk) is undone, so that the file still ends with a
+    whole record, and every later write is refused the same way (an OSError naming the
+    file): nothing is added after what a full disk cut short.
+    """
 
     def __init__(self, path: Path) -> None:
+        self.path = Path(path)
         self._raw = open(path, "wb", buffering=0)  # noqa: SIM115 - closed by RecordWriter
         self._pos = 0
+        self.refused: tuple[int, str] | None = None  # errno and message of a refused write
+
+    def _error(self) -> OSError:
+        assert self.refused is not None
+        return OSError(*self.refused, str(self.path))
 
     def write(self, data: bytes | memoryview) -> int:
+        if self.refused is not None:
+            raise self._error()
         view = memoryview(data)
         total = len(view)
-        while len(view):
-            written = self._raw.write(view)
-            view = view[written:]
+        try:
+            while len(view):
+                written = self._raw.write(view)
+                view = view[written:]
+        except OSError as exc:
+            self.refused = (exc.errno or 0, exc.strerror or str(exc))
+            with contextlib.suppress(OSError):
+                os.ftruncate(self._raw.fileno(), self._pos)
+            raise self._error() from None
         self._pos += total
         return total
 
@@ -75,7 +95,11 @@ class _DirectFile:
 
     def sync(self) -> None:
         """Ask the operating system to put the file on the disk (survives a power cut)."""
-        os.fsync(self._raw.fileno())
+        try:
+            os.fsync(self._raw.fileno())
+        except OSError as exc:
+            self.refused = (exc.errno or 0, exc.strerror or str(exc))
+            raise self._error() from None
 
     def close(self) -> None:
         self._raw.close()
@@ -96,19 +120,27 @@ class RecordWriter:
             raise ValueError(f"frame_encoding must be one of {ENCODINGS}, got {frame_encoding!r}")
         self.path = Path(path)
         self.frame_encoding = frame_encoding
-        self._file = _DirectFile(self.path)
-        self._mcap = Writer(
-            self._file, chunk_size=int(chunk_size), compression=CompressionType.ZSTD
-        )
-        self._mcap.start(profile="", library=f"granflow {__version__}")
         self.closed = False
-        if frame_encoding == "protobuf":
+        self._channels: dict[str, int] = {}
+        self._measurement_schema: int | None = None
+        self._file = _DirectFile(self.path)
+        try:
+            self._mcap = Writer(
+                self._file, chunk_size=int(chunk_size), compression=CompressionType.ZSTD
+            )
+            self._mcap.start(profile="", library=f"granflow {__version__}")
+            self._declare_topics()
+        except BaseException:  # a disk full from the start: nothing stays open
+            self._file.close()
+            raise
+
+    def _declare_topics(self) -> None:
+        if self.frame_encoding == "protobuf":
             cloud = self._schema(POINT_CLOUD, "protobuf", POINT_CLOUD_DESCRIPTOR)
         else:
             cloud = self._schema(POINT_CLOUD, "jsonschema", to_json(POINT_CLOUD_JSON_SCHEMA))
-        self._channels: dict[str, int] = {}
         for topic in (TOPIC_PARTICLES, TOPIC_WALLS):
-            self._channels[topic] = self._channel(topic, frame_encoding, cloud)
+            self._channels[topic] = self._channel(topic, self.frame_encoding, cloud)
         for topic, doc in (
             (TOPIC_WALL_SEGMENTS, SEGMENTS_SCHEMA),
             (TOPIC_EVENTS, EVENT_SCHEMA),
@@ -116,7 +148,6 @@ class RecordWriter:
         ):
             schema = self._schema(doc["title"], "jsonschema", to_json(doc))
             self._channels[topic] = self._channel(topic, "json", schema)
-        self._measurement_schema: int | None = None
 
     def _schema(self, name: str, encoding: str, data: bytes) -> int:
         """Declare a schema (in the chunk that first uses it, and outside the chunks)."""
@@ -234,13 +265,15 @@ class RecordWriter:
 
     def close(self, end: dict[str, str] | None = None) -> None:
         """Finish the file: ``end`` (if given) as a ``granflow.end`` metadata record, then
-        the last chunk and the summary section. Safe to call twice."""
+        the last chunk and the summary section; a file whose disk refused a write is left
+        as it is, cut short after its last whole record. Safe to call twice."""
         if self.closed:
             return
         self.closed = True
         try:
-            if end is not None:
-                self._mcap.add_metadata(METADATA_END, end)
-            self._mcap.finish()
+            if self._file.refused is None:
+                if end is not None:
+                    self._mcap.add_metadata(METADATA_END, end)
+                self._mcap.finish()
         finally:
             self._file.close()

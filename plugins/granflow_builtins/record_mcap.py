@@ -3,6 +3,7 @@ and checkpoints) in one MCAP file; see ``granflow.record.schema`` for the layout
 
 from __future__ import annotations
 
+import contextlib
 import json
 import uuid
 import weakref
@@ -37,6 +38,14 @@ def _signature(sim: Simulation) -> tuple[tuple[str, int], ...]:
 
 def _periodic(every: int) -> Trigger | None:
     return Periodic(int(every)) if every else None
+
+
+def _close_unfinished(writer: RecordWriter) -> None:
+    """Finish the file of a run that ended without its end (an exception, an exit); a file
+    the disk refuses stays cut short after its last whole record, still readable, since what
+    ended the run has been, or will be, reported by it."""
+    with contextlib.suppress(OSError):
+        writer.close({"finished": "false"})
 
 
 class McapRecorder(Observer):
@@ -100,7 +109,7 @@ class McapRecorder(Observer):
         writer = RecordWriter(path, self.chunk_size, self.frame_encoding)
         self.writer = writer
         # Finish the file even if the run ends without finish() (an exception, an exit).
-        self._finalizer = weakref.finalize(self, writer.close, {"finished": "false"})
+        self._finalizer = weakref.finalize(self, _close_unfinished, writer)
         sim, s = simulation, simulation.state
         writer.write_walls(sim.step, sim.time, s.pos_all[: s.n_walls], s.diam_all[: s.n_walls])
         self._write_segments(sim)
