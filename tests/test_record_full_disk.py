@@ -117,9 +117,9 @@ def test_a_full_disk_under_the_rrd_ends_the_run_in_one_line(tmp_path: Path) -> N
         "3000",
         "--out",
         str(out),
+        *RECORDING,
         "--set",
         'observers.rerun.file="full.rrd"',
-        *RECORDING,
     ]
     result = subprocess.run(command, capture_output=True, text=True, timeout=120, check=False)
     err = result.stderr.splitlines()
@@ -127,5 +127,28 @@ def test_a_full_disk_under_the_rrd_ends_the_run_in_one_line(tmp_path: Path) -> N
         result.stderr
     )
     assert not (out / "summary.json").exists()
+    record = read_record(out / "run.mcap")  # closed as a run that did not finish
+    assert record.complete and record.summary is None
+
+
+def test_a_disk_that_fills_under_the_rrd_mid_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The .rrd's disk fills after 60 kB: the run ends with the file's name (at the
+    recorder's next step, or at its end if the run got there first), the .rrd keeps what
+    reached it and the MCAP record is closed whole."""
+    import granflow.record.rrd_file
+
+    unraisable: list[Any] = []
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    _disk_fills(monkeypatch, granflow.record.rrd_file, "run.rrd", 60_000)
+    out = tmp_path / "run"
+    code = main(["run", "small_hopper", "--steps", "3000", "--out", str(out), *RECORDING])
+    gc.collect()
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and err == [f"granflow: error: {out / 'run.rrd'}: {NO_SPACE}"], err
+    assert unraisable == [] and not (out / "summary.json").exists()
+    assert (out / "run.rrd").stat().st_size == 60_000
+    monkeypatch.undo()
     record = read_record(out / "run.mcap")
-    assert record.checkpoint_steps()[0] == 0 and record.summary is None
+    assert record.recovery.intact and record.checkpoint_steps()[0] == 0

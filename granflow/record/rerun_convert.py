@@ -3,6 +3,7 @@ Rerun ``.rrd``; read positions back out of one."""
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 import tempfile
@@ -57,14 +58,15 @@ def convert_record(
     fd, tmp_name = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
     os.close(fd)
     tmp = Path(tmp_name)
-    rec = None
+    opened = None
     try:
-        rec = rl.open_rrd(
+        opened = rl.open_rrd(
             tmp,
             info.run_id,
             rl.make_blueprint(names, info),
             name=str(info.scene.get("scene", {}).get("name", info.run_id)),
         )
+        rec = opened[0]
         rl.log_series_names(rec, names)
         history = getattr(record, "wall_segments", None)
         rl.log_run_info(rec, info, step, t, lines=not callable(history))
@@ -88,13 +90,16 @@ def convert_record(
             for doc in record.measurements(topic):
                 values = {k: v for k, v in doc.items() if k not in ("step", "t")}
                 rl.log_measurement(rec, int(doc["step"]), float(doc["t"]), topic, values)
-        rl.close_rrd(rec)
-        rec = None
+        closing, opened = opened, None
+        rl.close_rrd(*closing)
         move_into_place(tmp, out)
-    except BaseException:
-        if rec is not None:
-            rec.disconnect()
+    except BaseException as exc:
+        if opened is not None:
+            with contextlib.suppress(OSError):
+                rl.close_rrd(*opened)
         tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError) and exc.filename == str(tmp):  # name the file asked for
+            raise OSError(exc.errno, exc.strerror, str(out)) from None
         raise
     return out
 

@@ -37,6 +37,7 @@ import rerun.blueprint as rrb
 
 from . import colors, layout
 from .model import Frame, RunInfo, Statistics
+from .rrd_file import RrdFile
 
 APPLICATION_ID = "granflow"
 STEP = "step"
@@ -139,27 +140,36 @@ def open_rrd(
     blueprint: rrb.Blueprint | None = None,
     name: str | None = None,
     stream_to: str | None = None,
-) -> rr.RecordingStream:
+) -> tuple[rr.RecordingStream, RrdFile]:
     """A new recording stream that writes to ``path`` (with ``blueprint`` as its default)
-    and, given a viewer's gRPC URL ``stream_to``, streams the same data to that viewer."""
+    and, given a viewer's gRPC URL ``stream_to``, streams the same data to that viewer;
+    the file's ``check`` raises a write the system refused (``rrd_file``)."""
+    rrd = RrdFile(path)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id)
-    if stream_to is None:
-        rec.save(str(path), default_blueprint=blueprint)
-    else:
-        rec.set_sinks(rr.FileSink(str(path)), rr.GrpcSink(stream_to), default_blueprint=blueprint)
-    if name:
-        rec.send_recording_name(name)
-    return rec
+    try:
+        if stream_to is None:
+            rec.save(rrd.sink, default_blueprint=blueprint)
+        else:
+            sinks = (rr.FileSink(rrd.sink), rr.GrpcSink(stream_to))
+            rec.set_sinks(*sinks, default_blueprint=blueprint)
+        if name:
+            rec.send_recording_name(name)
+    except BaseException:
+        close_rrd(rec, rrd)
+        raise
+    return rec, rrd
 
 
-def close_rrd(rec: rr.RecordingStream, timeout_s: float = FLUSH_TIMEOUT_S) -> None:
-    """Flush ``rec`` and close its file (the .rrd is complete once this returns); a viewer
-    that does not take the stream's rest within ``timeout_s`` seconds misses it."""
+def close_rrd(rec: rr.RecordingStream, rrd: RrdFile, timeout_s: float = FLUSH_TIMEOUT_S) -> None:
+    """Flush ``rec`` and close its file (the .rrd is complete once this returns, or raises
+    the OSError of a write the system refused); a viewer that does not take the stream's
+    rest within ``timeout_s`` seconds misses it."""
     try:
         rec.flush(timeout_sec=timeout_s)
     except Exception:  # a viewer that went away: the file sink has flushed all the same
         pass
     rec.disconnect()
+    rrd.close(timeout_s)
 
 
 def log_run_info(

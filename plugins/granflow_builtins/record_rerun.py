@@ -3,6 +3,8 @@ to a viewer when given one."""
 
 from __future__ import annotations
 
+import contextlib
+import weakref
 from typing import Any
 
 import numpy as np
@@ -14,7 +16,15 @@ from granflow.record import rerun_log as rl
 from granflow.record.capture import frame_of, line_walls_of, run_info_of, statistics_of
 from granflow.record.colors import COLOR_MODES
 from granflow.record.rates import OUTFLOW_RATE, OutflowRate
+from granflow.record.rrd_file import RrdFile
 from granflow.triggers import Periodic
+
+
+def _close_unfinished(rec: Any, rrd: RrdFile) -> None:
+    """Close the recording of a run that ended without its end (an exception): the file
+    keeps what reached it; a write the disk refused was, or will be, reported by the run."""
+    with contextlib.suppress(OSError):
+        rl.close_rrd(rec, rrd)
 
 
 class RerunRecorder(Observer):
@@ -28,7 +38,8 @@ class RerunRecorder(Observer):
     included. With ``stream_to`` (a viewer's gRPC URL, ``rerun+http://HOST:PORT/proxy``)
     the same data also goes to that viewer; one that is closed or never connects costs the
     run nothing. The file is readable while the run goes on and complete once the run has
-    ended. Nothing runs on the steps between two of its trigger steps.
+    ended; a write the disk refuses ends the run with an OSError naming the file. Nothing
+    runs on the steps between two of its trigger steps.
     """
 
     @declare(
@@ -58,6 +69,8 @@ class RerunRecorder(Observer):
         self._style = rl.FrameStyle()
         self._outflow = OutflowRate()
         self.rec: Any = None
+        self._rrd: RrdFile | None = None
+        self._finalizer: weakref.finalize | None = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
 
@@ -68,16 +81,18 @@ class RerunRecorder(Observer):
         info = run_info_of(simulation)
         self._style = rl.FrameStyle.of(info, self.color_by, self.speed_scale)
         names = [*statistics_of(simulation).values, OUTFLOW_RATE]
-        self.rec = rl.open_rrd(
+        self.rec, self._rrd = rl.open_rrd(
             simulation.output_dir / self.file,
             info.run_id,
             rl.make_blueprint(names, info),
             name=simulation.scene.name,
             stream_to=self.stream_to,
         )
+        self._finalizer = weakref.finalize(self, _close_unfinished, self.rec, self._rrd)
         rl.log_series_names(self.rec, names)
         rl.log_run_info(self.rec, info, simulation.step, simulation.time)
         self._walls = info.segments
+        self._check()
 
     def observe(self, simulation: Simulation) -> None:
         if self.rec is None:
@@ -86,6 +101,12 @@ class RerunRecorder(Observer):
         self._last_step = simulation.step
         rl.log_frame(self.rec, frame_of(simulation), self._style)
         rl.log_statistics(self.rec, self._outflow(statistics_of(simulation)))
+        self._check()
+
+    def _check(self) -> None:
+        """End the run (an OSError naming the file) once the disk has refused a write."""
+        if self._rrd is not None:
+            self._rrd.check()
 
     def _sync_walls(self, simulation: Simulation) -> None:
         """Log the line walls again if they changed (a gate opened or closed)."""
@@ -99,15 +120,19 @@ class RerunRecorder(Observer):
         if self.rec is not None:
             self._sync_walls(simulation)
             rl.log_event(self.rec, event.to_dict())
+            self._check()
 
     def on_publish(self, simulation: Simulation, topic: str, values: dict[str, Any]) -> None:
         if self.rec is not None:
             rl.log_measurement(self.rec, simulation.step, simulation.time, topic, values)
+            self._check()
 
     def end(self, simulation: Simulation, summary: dict[str, Any]) -> None:
-        if self.rec is None:
+        if self.rec is None or self._rrd is None:
             return
         if self._last_step != simulation.step:  # the final state, off the trigger's grid
             self.observe(simulation)
-        rl.close_rrd(self.rec)
-        self.rec = None
+        if self._finalizer is not None:
+            self._finalizer.detach()
+        rec, rrd, self.rec, self._rrd = self.rec, self._rrd, None, None
+        rl.close_rrd(rec, rrd)
