@@ -25,6 +25,7 @@ log; the time panel starts collapsed.
 
 from __future__ import annotations
 
+import contextlib
 import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -155,7 +156,8 @@ def open_rrd(
         if name:
             rec.send_recording_name(name)
     except BaseException:
-        close_rrd(rec, rrd)
+        with contextlib.suppress(OSError):  # the error that matters is the one raised here
+            close_rrd(rec, rrd)
         raise
     return rec, rrd
 
