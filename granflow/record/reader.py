@@ -62,7 +62,9 @@ class RunRecord:
         self.metadata = found.metadata
         run = found.metadata.get(METADATA_RUN)
         if run is None:
-            raise ValueError(f"{path}: no granflow run information recovered ({recovery})")
+            raise ValueError(
+                f"{path}: no granflow run information recovered ({recovery.describe()})"
+            )
         scene = json.loads(run["scene"])
         self.dt = float(scene["scene"]["dt"])
         walls_pos = np.empty(0, np.complex128)
