@@ -235,9 +235,10 @@ def _with_recorders(scene: Scene) -> Scene:
 
 
 def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
-    """A simulation continuing the record ``args.resume``, its output folder and steps.
+    """A simulation continuing the record ``args.resume`` from its newest intact
+    checkpoint (a warning says what a damaged record lost), its output folder and steps.
     What the command line gives besides may change the observers and the steps only."""
-    from .record.reader import read_record, resume_from_record
+    from .record.reader import read_record
 
     record_path = existing_file(args.resume, "--resume")
     if args.out is None:  # beside the record's folder: runs/fig1 -> runs/fig1-resumed
@@ -246,7 +247,7 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
         raise SceneError("--out", str(args.out), "is the folder of the record being resumed")
     try:
         record = read_record(record_path)
-        blob = resume_from_record(record_path)
+        blob = record.last_checkpoint()
     except (ValueError, LookupError) as exc:
         raise SceneError("--resume", str(record_path), str(exc)) from None
     recorded = Scene(record.info.scene)
@@ -270,6 +271,12 @@ def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
             data["scene"]["steps"] = checkpoint.read(blob)[0]["run"]["step"] + args.steps
         scene = Scene(data)
     sim = Simulation.from_checkpoint(blob, output_dir=args.out, scene=scene)
+    if record.recovery.damaged:
+        warnings.warn(
+            f"{record_path} is {record.recovery.describe()}; resuming from step {sim.step}, "
+            "the newest intact checkpoint",
+            stacklevel=2,
+        )
     steps = args.steps if args.steps is not None else sim.scene.steps - sim.step
     if steps <= 0:
         raise SceneError(
@@ -396,13 +403,21 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _read(path: Path):  # noqa: ANN202 - a RunRecord
+    """The record at ``path``; one warning line says how much of it is used when it was cut
+    short (a killed writer) or is damaged."""
     from .record.reader import read_record
 
     existing_file(path, "record")
     try:
-        return read_record(path)
+        record = read_record(path)
     except ValueError as exc:
         raise SceneError("record", str(path), str(exc)) from None
+    if not record.recovery.intact:
+        print(
+            f"granflow: warning: {path} is {record.recovery.describe()}; using what is intact",
+            file=sys.stderr,
+        )
+    return record
 
 
 def _analyze(args: argparse.Namespace) -> int:
@@ -412,12 +427,6 @@ def _analyze(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path(args.record).parent / "analysis"
     check_writable_folder(out)
     record = _read(args.record)
-    if not record.complete:
-        print(
-            f"granflow: warning: {args.record} is incomplete (a killed run); "
-            "analysing what was recovered",
-            file=sys.stderr,
-        )
     analysis = analyze(record)
     warning = analysis.results.get("measurement_warning")
     if warning:
