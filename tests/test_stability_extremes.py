@@ -15,8 +15,10 @@ more than 1.5x between the first and the last quarter of 1,200 steps.
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from math import comb
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,6 +26,7 @@ import pytest
 from granflow_builtins.integrators import Gear5
 
 import granflow
+from granflow.cli import main
 
 INTEGRATORS = ["velocity_verlet", "semi_implicit_euler", "gear5"]
 PAPER = {
@@ -573,29 +576,90 @@ def test_zero_and_one_particle_without_walls(count: int) -> None:
 
 
 # -- overlapping starts ------------------------------------------------------------------------
-@pytest.mark.parametrize("overlap", [0.02, 0.1, 0.5, 1.0])
-def test_particles_placed_overlapping(overlap: float) -> None:
-    """Two discs placed overlapping by ``overlap`` d0: up to the max_overlap check (0.25)
-    they fly apart without gaining energy (kinetic energy after <= Hertz energy before,
-    +1 %); beyond it the run stops at step 0 naming the overlap; at the same point the scene
-    is refused (no contact normal exists)."""
+def placed_pair(overlap: float, **particles: Any) -> granflow.Scene:
+    """Two d0 discs at rest, no gravity, Hertz only, placed overlapping by ``overlap`` d0."""
     x = 0.5 * (1.0 - overlap)
-    sc = scene(
+    return scene(
         scene={"dt": 1e-6, "gravity": 0.0},
-        particles={"positions": [[-x, 0.0], [x, 0.0]]},
+        particles={"positions": [[-x, 0.0], [x, 0.0]]} | particles,
         forces={"hertz": {"Y": 1e6}},
     )
-    kind, result, sim = outcome(sc, 3000)
-    if overlap == 1.0:
-        assert kind == "scene" and result.field == "particles.positions"
-        return
-    if overlap > 0.25:
-        assert kind == "unstable" and result.step == 0 and "overlap" in result.reason
-        return
+
+
+def overlap_share(reason: str) -> float:
+    """The overlap a start refusal gives, as a share of a diameter."""
+    found = re.search(r"overlap by ([0-9.e+-]+) of", reason)
+    assert found, reason
+    return float(found.group(1))
+
+
+@pytest.mark.parametrize("overlap", [0.02, 0.1, 0.5, 1.0])
+def test_particles_placed_overlapping_are_refused(overlap: float) -> None:
+    """Explicit particles overlapping at the start are bad input whatever dt is: a SceneError
+    naming ``particles.positions``, the pair and how much they overlap as a share of their
+    mean diameter (at 1.0 they are at the same place)."""
+    kind, result, _ = outcome(placed_pair(overlap), 10)
+    assert kind == "scene", result
+    assert result.field == "particles.positions"
+    assert "particles 0 and 1" in result.reason
+    assert overlap_share(result.reason) == pytest.approx(overlap, rel=1e-3)
+
+
+def test_a_diameter_list_that_makes_particles_overlap_is_refused() -> None:
+    """Centres 1 d0 apart are fine for d0 discs, not with diameters 1.2 and 1.0: they overlap
+    by 0.1 d0, 1/11 of their mean diameter."""
+    sc = placed_pair(0.0, diameters=[1.2, 1.0])
+    kind, result, _ = outcome(sc, 10)
+    assert kind == "scene" and result.field == "particles.positions", result
+    assert "particles 0 and 1" in result.reason
+    assert overlap_share(result.reason) == pytest.approx(0.1 / 1.1, rel=1e-3)
+
+
+def test_a_rounding_overlap_is_not_an_overlap() -> None:
+    """Discs that touch up to rounding (an overlap of 1e-12 d0) start as given."""
+    kind, result, _ = outcome(placed_pair(1e-12), 10)
+    assert kind == "ok", result
+
+
+@pytest.mark.parametrize("overlap", [0.02, 0.1])
+def test_a_start_overlap_allowed_on_purpose_flies_apart(overlap: float) -> None:
+    """``particles.start_overlap`` allows a start compressed on purpose (a settled pile's
+    positions): the pair then flies apart without gaining energy (kinetic energy after <=
+    the Hertz energy 2/5 Y xi^(5/2) before, +1 %)."""
+    kind, result, sim = outcome(placed_pair(overlap, start_overlap=0.15), 3000)
     assert kind == "ok", result
     stored = 0.4 * 1e6 * overlap**2.5
     kinetic = 0.5 * float(np.sum(sim.state.mass * np.abs(sim.state.vel) ** 2))
     assert 0 < kinetic <= 1.01 * stored
+
+
+def test_a_start_overlap_past_the_overlap_check_is_refused() -> None:
+    """A start overlap at or past ``stability.max_overlap`` would stop every run at step 0:
+    the key itself is refused."""
+    with pytest.raises(granflow.SceneError) as info:
+        granflow.Simulation(placed_pair(0.02, start_overlap=0.3))
+    assert info.value.field == "particles.start_overlap"
+    assert "stability.max_overlap" in info.value.reason
+
+
+def test_overlapping_start_exits_2_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """From the command line an overlapping start is one line naming the field and the pair,
+    exit 2, and no output folder."""
+    path = tmp_path / "pair.toml"
+    path.write_text(
+        '[scene]\nname = "pair"\ndt = 1e-4\nsteps = 10\ngravity = 0.0\n'
+        "[particles]\npositions = [[-0.25, 0.0], [0.25, 0.0]]\n"
+        "[forces.hertz]\nY = 1e6\n"
+    )
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--out", str(out), "--no-record"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "particles.positions" in err[0] and "particles 0 and 1" in err[0]
+    assert "0.5 of" in err[0]
+    assert not out.exists()
 
 
 def test_single_precision_keeps_the_stability_limits() -> None:
