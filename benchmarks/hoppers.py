@@ -37,6 +37,9 @@ THETA = 30.0  # the paper's Fig. 1 opening angle, degrees
 BASE_N = 1500  # particles of the paper's Fig. 1
 BASE_OUTLET = 8.0  # its outlet, d0
 GAP = 1e-3  # clearance between touching neighbours in the deposit, d0
+# particles.start_overlap of a deposit or of a pile started anew from its positions: above
+# their static overlaps (1.5 % of d0 at the bottom of 100,000) and a flow's, below the check
+START_OVERLAP = 0.1
 SETTLE_SPEED = 0.1  # a pile counts as settled when no particle moves faster (d0 / s)
 DEPOSIT_DENSITY = 1.02  # particles per d0^2 of the deposit (measured at N = 300 to 10,000)
 LOAD_FACTOR = 0.75  # contact force / weight of the unit column above (measured 0.6 to 1.0)
@@ -328,6 +331,7 @@ def pile_scene_data(
         "diameters": diam.tolist(),
         "width": width,
         "mass_law": "sphere",
+        "start_overlap": START_OVERLAP,  # the deposit starts squeezed on purpose
     }
     return data
 
@@ -514,6 +518,7 @@ def from_pile(
         p["positions"] = np.column_stack((pos.real, pos.imag)).tolist()
         p["velocities"] = np.column_stack((vel.real, vel.imag)).tolist()
         p["diameters"] = diam.tolist()
+        p["start_overlap"] = START_OVERLAP  # the pile's own overlaps, settled or flowing
         data["forces"] = copy.deepcopy(forces if forces is not None else PAPER_FORCES)
         data["integrator"] = {"name": integrator}
         if dt is not None:

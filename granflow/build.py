@@ -14,8 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from . import overlaps
 from .errors import SceneError
 from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_lattice, place_random, segment_gap
 from .interfaces import PHASES, ForceLaw, Integrator, Observer, Segment, Source, WallSet
@@ -46,12 +46,14 @@ def build(
     plugins: PluginManager,
     rng: np.random.Generator,
     placing: Callable[[int, int], None] | None = None,
+    check_start: bool = True,
 ) -> Built:
     """Walls, particles (placed at random where the scene says so) and plugins of ``scene``;
-    ``placing(placed, total)`` hears of a long placement's progress."""
+    ``placing(placed, total)`` hears of a long placement's progress. ``check_start`` checks
+    the overlaps explicit particles start with (a resumed run does not start at step 0)."""
     hopper = Hopper.of(scene.data.get("hopper"))
     walls = build_walls(scene, wall_segments(scene, hopper), plugins, rng)
-    state, mean_diameter = build_particles(scene, hopper, walls, rng, placing)
+    state, mean_diameter = build_particles(scene, hopper, walls, rng, placing, check_start)
     force_laws = create_force_laws(scene, plugins)
     integrator = create_integrator(scene, plugins)
     sources = _create_all(plugins, "source", scene.table("sources"))
@@ -127,22 +129,20 @@ def build_particles(
     walls: WallSet,
     rng: np.random.Generator,
     placing: Callable[[int, int], None] | None = None,
+    check_start: bool = True,
 ) -> tuple[ParticleState, float]:
     """The particle state (explicit positions, or ``count`` placed at random at rest) and
-    the particles' mean diameter."""
+    the particles' mean diameter; explicit particles that overlap are refused unless
+    ``particles.start_overlap`` allows it (``check_start``)."""
     p = scene.table("particles")
     if "positions" in p:
         pos = np.array([complex(*xy) for xy in p["positions"]], np.complex128)
         vel = np.array([complex(*v) for v in p.get("velocities", [[0, 0]] * len(pos))])
         diam = np.asarray(p.get("diameters", [scene.d0] * len(pos)), float)
-        same = cKDTree(np.column_stack((pos.real, pos.imag))).query_pairs(0.0)
-        if same:
-            a, b = sorted(same)[0]
-            raise SceneError(
-                "particles.positions",
-                p["positions"][a],
-                f"particles {a} and {b} are at the same place",
-            )
+        if check_start:
+            allowed = float(p.get("start_overlap", overlaps.START_OVERLAP))
+            overlaps.check_allowed(allowed, float(scene.table("stability")["max_overlap"]))
+            overlaps.check_particles(p["positions"], pos, diam, allowed)
     elif p.get("placement") == "lattice":
         diam = draw_diameters(scene, rng, p["count"])
         pos = lattice_positions(scene, hopper, walls, diam)

@@ -85,6 +85,12 @@ CORE: dict[str, dict[str, Param]] = {
         "positions": Param(array_of(_XY), "explicit [x, y] per particle", "length", ABSENT),
         "velocities": Param(array_of(_XY), "[vx, vy] per position", "length/s", ABSENT),
         "diameters": Param(array_of(positive_real), "one per position", "length", ABSENT),
+        "start_overlap": Param(
+            real_in(0, 1),
+            "positions: the largest overlap a pair may start with, a share of its mean "
+            "diameter (default 1e-9: none; a pile started compressed on purpose raises it)",
+            default=ABSENT,
+        ),
     },
     "walls": {
         "model": Param(text, "wall model plugin", default="particle_wall"),
@@ -301,6 +307,13 @@ class Scene:
                         len(p[key]),
                         f"must have one entry per position ({n})",
                     )
+        require(
+            "start_overlap" not in p or "positions" in p,
+            "particles.start_overlap",
+            p.get("start_overlap"),
+            "applies to explicit positions only (random places never overlap; a lattice "
+            "has its squeeze)",
+        )
         if "region" in p:
             r = p["region"]
             require(

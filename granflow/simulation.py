@@ -59,7 +59,10 @@ def _ids(ids: np.ndarray | None) -> np.ndarray:
 
 
 class Simulation:
-    """A running scene: state, contacts, plugins, step counter and event stream."""
+    """A running scene: state, contacts, plugins, step counter and event stream.
+
+    ``check_start`` refuses explicit particles that start overlapping (``granflow.overlaps``);
+    a run resumed from a checkpoint is built without it, as it does not start at step 0."""
 
     def __init__(
         self,
@@ -68,6 +71,7 @@ class Simulation:
         observers: list[Observer] | None = None,
         output_dir: Path | None = None,
         placing: Callable[[int, int], None] | None = None,
+        check_start: bool = True,
     ) -> None:
         self.scene = scene
         self.output_dir = None if output_dir is None else Path(output_dir)
@@ -92,7 +96,7 @@ class Simulation:
         nl = scene.table("neighbours")
         self.neighbours = NeighbourList(float(nl["skin"]), int(nl.get("sort_from", SORT_FROM)))
 
-        built = build(scene, self.plugins, self.rng, placing)
+        built = build(scene, self.plugins, self.rng, placing, check_start)
         self.hopper, self.walls, self.outlet_gap = built.hopper, built.walls, built.outlet_gap
         self.state, self.mean_diameter = built.state, built.mean_diameter
         self.force_laws = built.force_laws
@@ -422,7 +426,8 @@ class Simulation:
                     "cannot change the physics of a recorded run "
                     "(only observers, steps and the output folder may change)",
                 )
-        sim = cls(scene or recorded, plugins, observers, output_dir)
+        # the run started long ago: its start was checked then, and is not its state now
+        sim = cls(scene or recorded, plugins, observers, output_dir, check_start=False)
         checkpoint.restore(sim, meta, arrays)
         return sim
 

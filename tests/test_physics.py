@@ -385,6 +385,7 @@ def pressed_disc(
             "positions": [[0.0, y], [0.0, y_partner]],
             "velocities": [list(vel), [0.0, 0.0]],
             "diameters": [d, 1.0],
+            "start_overlap": 0.01,  # pressed together on purpose
         }
     sim = granflow.Simulation(scene(dt=1e-4, particles=particles, forces=PAPER_FORCES, walls=walls))
     if kind == "heavy":
