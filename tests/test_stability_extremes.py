@@ -652,6 +652,56 @@ def test_a_start_overlap_past_the_overlap_check_is_refused() -> None:
     assert "stability.max_overlap" in info.value.reason
 
 
+def on_a_wall(model: str, overlap: float, **particles: Any) -> granflow.Scene:
+    """A d0 disc overlapping by ``overlap`` d0 the floor line wall y = 0 (``line_wall``) or,
+    straight above it, a 0.4 d0 wall disc of a floor of them (``particle_wall``)."""
+    walls = {"model": model, "segments": [{"a": [-5.0, 0.0], "b": [5.0, 0.0]}]}
+    if model == "particle_wall":
+        walls["diameters"] = [0.4]
+        probe = granflow.Simulation(scene(walls=walls, particles={"positions": [[0.0, 9.0]]}))
+        disc = complex(probe.state.pos_all[probe.state.n_walls // 2])
+        where = disc + 1j * (0.7 - overlap)
+    else:
+        where = 1j * (0.5 - overlap)
+    return scene(
+        walls=walls,
+        particles={"positions": [[where.real, where.imag]]} | particles,
+        forces=PAPER,
+    )
+
+
+@pytest.mark.parametrize("model", ["line_wall", "particle_wall"])
+def test_a_particle_pressed_into_a_wall_at_the_start_is_warned_of(model: str) -> None:
+    """A start overlap with a wall (a segment or a wall disc) pushes the particle off the
+    wall, which no dt changes; below ``stability.max_overlap`` it is warned of, naming the
+    particle, the wall and the overlap, and the run goes on."""
+    kind = "wall segment 0" if model == "line_wall" else "wall disc"
+    with pytest.warns(RuntimeWarning, match=rf"particles.positions.*particle 0.*{kind}"):
+        sim = granflow.Simulation(on_a_wall(model, 0.05))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim.run(200)
+        assert_finite_summary(sim.finish())
+
+
+@pytest.mark.parametrize("model", ["line_wall", "particle_wall"])
+def test_a_particle_deep_in_a_wall_at_the_start_is_refused(model: str) -> None:
+    """Past ``stability.max_overlap`` (0.25 d0) every run would stop at step 0 whatever dt
+    is: a SceneError naming ``particles.positions``, the particle and the limit."""
+    with pytest.raises(granflow.SceneError) as info:
+        granflow.Simulation(on_a_wall(model, 0.3))
+    assert info.value.field == "particles.positions"
+    assert "particle 0" in info.value.reason and "stability.max_overlap" in info.value.reason
+
+
+def test_a_wall_overlap_within_the_allowed_start_overlap_is_quiet() -> None:
+    """A disc resting on a floor at its static overlap, allowed by ``particles.start_overlap``,
+    starts without a warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        granflow.Simulation(on_a_wall("line_wall", 0.002, start_overlap=0.01)).run(10)
+
+
 def test_overlapping_start_exits_2_and_writes_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
