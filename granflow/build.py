@@ -140,9 +140,8 @@ def build_particles(
         vel = np.array([complex(*v) for v in p.get("velocities", [[0, 0]] * len(pos))])
         diam = np.asarray(p.get("diameters", [scene.d0] * len(pos)), float)
         if check_start:
-            allowed = float(p.get("start_overlap", overlaps.START_OVERLAP))
-            overlaps.check_allowed(allowed, float(scene.table("stability")["max_overlap"]))
-            overlaps.check_particles(p["positions"], pos, diam, allowed)
+            max_overlap = float(scene.table("stability")["max_overlap"])
+            overlaps.check_start(p, pos, diam, walls, max_overlap)
     elif p.get("placement") == "lattice":
         diam = draw_diameters(scene, rng, p["count"])
         pos = lattice_positions(scene, hopper, walls, diam)

@@ -304,7 +304,7 @@ def disc_on_slope(alpha_deg: float, mu: float) -> tuple[granflow.Scene, complex,
     sc = scene(
         dt=1e-4,
         gravity=g,
-        particles={"positions": [[start.real, start.imag]]},
+        particles={"positions": [[start.real, start.imag]], "start_overlap": 0.01},
         forces=forces,
         walls={
             "model": "line_wall",
@@ -373,6 +373,7 @@ def pressed_disc(
     y_partner = y - (0.5 * d + 0.5 - xi)
     particles: dict[str, Any] = {"positions": [[0.0, y]], "velocities": [list(vel)]}
     particles["diameters"] = [d]
+    particles["start_overlap"] = 0.01  # pressed into its partner on purpose
     walls = None
     if kind == "line":
         walls = {"model": "line_wall", "segments": [{"a": [-50.0, 0.0], "b": [50.0, 0.0]}]}
@@ -385,7 +386,7 @@ def pressed_disc(
             "positions": [[0.0, y], [0.0, y_partner]],
             "velocities": [list(vel), [0.0, 0.0]],
             "diameters": [d, 1.0],
-            "start_overlap": 0.01,  # pressed together on purpose
+            "start_overlap": 0.01,
         }
     sim = granflow.Simulation(scene(dt=1e-4, particles=particles, forces=PAPER_FORCES, walls=walls))
     if kind == "heavy":

@@ -166,7 +166,7 @@ def oscillator(integrator: str, omega_dt: float, k: float = 1e5, **extra: Any) -
     return scene(
         scene={"dt": omega_dt / omega, "gravity": 0.0},
         walls={"model": "line_wall", "segments": segments},
-        particles={"positions": [[START, 0.0]]},
+        particles={"positions": [[START, 0.0]], "start_overlap": 2 * PRELOAD},
         forces=forces,
         integrator={"name": integrator},
         stability={"preflight": "off", "check_every": 10**9},
@@ -359,7 +359,7 @@ def slope(alpha_deg: float, mu: float) -> granflow.Scene:
             "model": "line_wall",
             "segments": [{"a": [ends[0].real, ends[0].imag], "b": [ends[1].real, ends[1].imag]}],
         },
-        particles={"positions": [[start.real, start.imag]]},
+        particles={"positions": [[start.real, start.imag]], "start_overlap": 0.01},
         forces=forces,
     )
 
@@ -419,7 +419,7 @@ def resting_disc(
     return scene(
         scene={"dt": dt},
         walls={"model": "line_wall", "segments": [{"a": [-5.0, 0.0], "b": [5.0, 0.0]}]},
-        particles={"positions": [[0.0, 0.4 + START]]},
+        particles={"positions": [[0.0, 0.4 + START]], "start_overlap": 0.15},
         forces={"hooke": {"k": 100.0}, "normal_dashpot": {"gamma": gamma_dt / dt}},
         integrator={"name": integrator},
         numerics={"dtype": dtype},
