@@ -575,6 +575,34 @@ def test_zero_and_one_particle_without_walls(count: int) -> None:
     assert kind == "ok", result
 
 
+# -- free fall and runaway energy ---------------------------------------------------------------
+def falling_disc(dt: float) -> granflow.Scene:
+    """A d0 disc falling freely from rest (no walls, nothing to hit), g = 10, skin 0.2 d0."""
+    return scene(
+        scene={"dt": dt}, particles={"positions": [[0.0, 0.0]]}, forces={"hertz": {"Y": 1e6}}
+    )
+
+
+def test_a_long_free_fall_is_not_unstable() -> None:
+    """A free fall conserves its mechanical energy whatever its speed: 8 s at dt = 1e-3
+    reaches 80 d0/s, 0.08 d0 a step (under half the skin), and runs."""
+    kind, result, sim = outcome(falling_disc(1e-3), 8000)
+    assert kind == "ok", result
+    assert abs(complex(sim.state.vel[0])) == pytest.approx(80.0)
+
+
+def test_a_fall_faster_than_the_neighbour_list_asks_for_the_dt_that_follows_it() -> None:
+    """At dt = 2e-3 the disc passes half the skin per step (0.1 d0, 50 d0/s) after 5 s: the
+    run stops saying so, and the dt it suggests moves the disc 80 % of half the skin per step
+    at its speed, not a collision estimate."""
+    kind, result, sim = outcome(falling_disc(2e-3), 4000)
+    assert kind == "unstable", result
+    assert "half the skin" in result.reason
+    speed = abs(complex(sim.state.vel[0]))
+    assert 50.0 < speed < 53.0
+    assert result.suggested_dt == pytest.approx(0.8 * 0.1 / speed, rel=1e-9)
+
+
 # -- overlapping starts ------------------------------------------------------------------------
 def placed_pair(overlap: float, **particles: Any) -> granflow.Scene:
     """Two d0 discs at rest, no gravity, Hertz only, placed overlapping by ``overlap`` d0."""
