@@ -29,7 +29,7 @@ from .interfaces import Integrator, Observer, Source
 from .neighbours import SORT_FROM, NeighbourList
 from .plugins import PluginManager, default_manager
 from .scene import Scene
-from .stability import Preflight, estimate
+from .stability import LIMIT_MARGIN, Preflight, estimate
 from .threads import THREAD_FROM, ChunkPool
 from .triggers import Periodic
 
@@ -124,10 +124,9 @@ class Simulation:
         self._check_trigger = Periodic(int(st["check_every"]))
         self._max_overlap_allowed = float(st["max_overlap"]) * self.mean_diameter
         self.preflight = self._preflight()
-        # Past half the skin per step the neighbour list can miss contacts; below that, a
-        # speed far beyond any fall over the scene's height means energy came from nowhere.
-        kinematic = 0.5 * self.neighbours.skin / self.dt
-        self._speed_limit = min(kinematic, 20.0 * max(self.preflight.speed, 0.05 * kinematic))
+        # Past half the skin per step the neighbour list can miss contacts: a dt problem
+        # whatever made the particle fast (a long fall is as good a reason as any).
+        self._speed_limit = 0.5 * self.neighbours.skin / self.dt
         for source in self.sources:
             source.bind(self)
         self.neighbours.invalidate()
@@ -390,13 +389,25 @@ class Simulation:
                 suggestion,
                 basis,
             )
-        speed = float(np.abs(s.vel[s.alive]).max(initial=0.0))
+        self._check_speed()
+
+    def _check_speed(self) -> None:
+        """Stop a particle that moves more than half the skin per step, with the dt that
+        keeps it under that at its speed."""
+        s = self.state
+        speeds = np.abs(s.vel) * s.alive
+        k = int(np.argmax(speeds)) if len(speeds) else 0
+        speed = float(speeds[k]) if len(speeds) else 0.0
         if speed > self._speed_limit:
+            half = 0.5 * self.neighbours.skin
             raise InstabilityError(
                 self.step,
-                f"runaway energy: speed {speed:.3g} exceeds {self._speed_limit:.3g}",
-                suggestion,
-                basis,
+                f"particle {s.ids[k]} moves {speed * self.dt:.3g} per step (speed {speed:.3g}), "
+                f"more than half the skin ({half:.3g}): the neighbour list would miss its "
+                "contacts",
+                LIMIT_MARGIN * half / speed,
+                f"half the skin per step at speed {speed:.3g}, less a "
+                f"{100 * (1 - LIMIT_MARGIN):.0f} % margin",
             )
 
     # -- checkpoints -------------------------------------------------------------------------
