@@ -603,6 +603,32 @@ def test_a_fall_faster_than_the_neighbour_list_asks_for_the_dt_that_follows_it()
     assert result.suggested_dt == pytest.approx(0.8 * 0.1 / speed, rel=1e-9)
 
 
+def test_energy_from_nowhere_is_caught_before_the_speed_limit() -> None:
+    """Semi-implicit Euler at gamma dt = 2.1 on one dashpot contact (pre-flight off) pumps
+    energy into the resting disc: kinetic 1.2 at step 150, 1.6e4 at step 200, still under
+    half the skin per step (181 of 500 d0/s). The check at step 200 stops it for the energy
+    it gained beyond gravity's work, with the pre-flight's dt."""
+    sc = resting_disc("semi_implicit_euler", 2.1).with_overrides(**{"stability.check_every": 100})
+    kind, result, sim = outcome(sc, 500)
+    assert kind == "unstable", result
+    assert result.step == 200 and "energy" in result.reason, result
+    assert float(np.abs(sim.state.vel).max()) < 0.5 * 0.2 / sc.dt
+    assert result.suggested_dt == pytest.approx(sim.preflight.suggested_dt)
+
+
+def test_a_resumed_run_checks_energy_against_the_same_budget() -> None:
+    """A checkpoint keeps the energy budget: resumed at step 100, the run above stops at step
+    200 for the energy it gained, as the uninterrupted one does (a budget taken afresh at
+    the resumption would count the gained energy in)."""
+    sc = resting_disc("semi_implicit_euler", 2.1).with_overrides(**{"stability.check_every": 100})
+    sim = granflow.Simulation(sc)
+    sim.run(100)
+    resumed = granflow.Simulation.from_checkpoint(sim.checkpoint())
+    with pytest.raises(granflow.InstabilityError) as info:
+        resumed.run(400)
+    assert info.value.step == 200 and "energy" in info.value.reason, info.value
+
+
 # -- overlapping starts ------------------------------------------------------------------------
 def placed_pair(overlap: float, **particles: Any) -> granflow.Scene:
     """Two d0 discs at rest, no gravity, Hertz only, placed overlapping by ``overlap`` d0."""
