@@ -34,10 +34,16 @@ class ForceLaw:
     The fields are in the group's precision (``contacts.real``: float32 where the scene sets
     ``numerics.dtype``); ``contacts.scratch`` gives work arrays in it, and results a law puts
     in arrays of its own are taken in it after the last law.
+
+    ``passive`` says that the law only stores energy in repulsive contacts (a spring) or takes
+    it away (a dashpot, friction): the in-run energy check (``granflow.energy``) assumes it of
+    every law, and is off, with a warning, in a scene with a law that does not say so (an
+    attraction gives energy to the particles it pulls together).
     """
 
     phase: ClassVar[str] = "normal"
     history: ClassVar[tuple[str, ...]] = ()
+    passive: ClassVar[bool] = False
 
     def add_forces(self, contacts: ContactBatch) -> None:
         raise NotImplementedError

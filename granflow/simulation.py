@@ -23,6 +23,7 @@ import numpy as np
 from . import __version__, checkpoint, events
 from .build import build, draw_diameters, masses
 from .contacts import ContactBatch, LineContacts, PairContacts
+from .energy import EnergyBudget
 from .errors import InstabilityError, SceneError
 from .events import Event
 from .interfaces import Integrator, Observer, Source
@@ -93,6 +94,7 @@ class Simulation:
         self._particle_steps = 0.0
         self.max_overlap = 0.0
         self._window_overlap = 0.0
+        self._energy: EnergyBudget | None = None  # taken at the first stability check
         nl = scene.table("neighbours")
         self.neighbours = NeighbourList(float(nl["skin"]), int(nl.get("sort_from", SORT_FROM)))
 
@@ -124,6 +126,7 @@ class Simulation:
         self._check_trigger = Periodic(int(st["check_every"]))
         self._max_overlap_allowed = float(st["max_overlap"]) * self.mean_diameter
         self.preflight = self._preflight()
+        self._energy_checked = all(law.passive for law in self.force_laws)
         # Past half the skin per step the neighbour list can miss contacts: a dt problem
         # whatever made the particle fast (a long fall is as good a reason as any).
         self._speed_limit = 0.5 * self.neighbours.skin / self.dt
@@ -204,6 +207,8 @@ class Simulation:
         a = self.state.n
         ids = self.state.insert(np.asarray(pos), np.asarray(diam), self.mass_of(diam), vel)
         self.state.acc[a:] = self.gravity
+        if self._energy is not None:  # they bring their kinetic and potential energy
+            self._energy.transfer(self.state, np.arange(a, self.state.n), self.scene.gravity, 1.0)
         self.neighbours.invalidate()
         self.emit(events.INSERTED, ids)
         return ids
@@ -216,6 +221,8 @@ class Simulation:
         if len(index) == 0:
             return np.empty(0, np.int64)
         ids = s.ids[index].copy()
+        if self._energy is not None:  # they take theirs
+            self._energy.transfer(s, index, self.scene.gravity, -1.0)
         s.alive[index] = False
         s.pos[index] = 3.0 * self.scene.d0 * ids + 1j * _PARK_Y
         s.vel[index] = 0.0
@@ -389,7 +396,28 @@ class Simulation:
                 suggestion,
                 basis,
             )
+        self._check_energy(suggestion, basis)
         self._check_speed()
+
+    def _check_energy(self, suggestion: float | None, basis: str) -> None:
+        """Stop a run whose particles hold more energy than gravity, the sources and the
+        contacts' stored energy can account for (``granflow.energy``); the first check takes
+        the budget. Off where some force law is not ``passive``."""
+        if not self._energy_checked:
+            return
+        if self._energy is None:
+            self._energy = EnergyBudget.take(self.state, self.scene.gravity, self.contact_groups)
+            return
+        excess, tolerance = self._energy.gained(self.state, self.scene.gravity)
+        if excess > tolerance:
+            raise InstabilityError(
+                self.step,
+                f"runaway energy: the particles hold {excess:.3g} more kinetic and potential "
+                "energy than their start, the sources and the contacts' stored energy allow "
+                f"(tolerance {tolerance:.3g}): the integration is adding energy",
+                suggestion,
+                basis,
+            )
 
     def _check_speed(self) -> None:
         """Stop a particle that moves more than half the skin per step, with the dt that
@@ -443,12 +471,13 @@ class Simulation:
         return sim
 
     def checkpoint_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        """The run's own part of a checkpoint: step, overlaps, event counters and log digest,
-        the line walls present and the generator's state."""
+        """The run's own part of a checkpoint: step, overlaps, energy budget, event counters
+        and log digest, the line walls present and the generator's state."""
         meta = {
             "step": self.step,
             "max_overlap": self.max_overlap,
             "window_overlap": self._window_overlap,
+            "energy": None if self._energy is None else self._energy.to_dict(),
             "event_counts": dict(self.event_counts),
             "next_event_id": self._next_event_id,
             "log_digest": self.log_digest,
@@ -472,6 +501,8 @@ class Simulation:
         self.stopped = meta.get("stopped")
         self.max_overlap = float(meta["max_overlap"])
         self._window_overlap = float(meta["window_overlap"])
+        energy = meta.get("energy")  # absent from checkpoints made before the energy check
+        self._energy = None if energy is None else EnergyBudget(**energy)
         lifecycle = (events.RUN_STARTED, events.RUN_ENDED)  # counted afresh by each segment
         self.event_counts.update(
             {k: v for k, v in meta["event_counts"].items() if k not in lifecycle}

@@ -1,4 +1,5 @@
-"""The pre-flight stability estimate and the in-run checks for NaN, overlap and runaway.
+"""The pre-flight stability estimate (the in-run checks for NaN, overlap, runaway energy and
+speed are ``Simulation._check_stability``, the energy budget ``granflow.energy``).
 
 Before a run the force laws report the collision time and peak stiffness of a head-on
 impact at the scene's characteristic speed (free fall over its height, or its fastest
@@ -56,6 +57,12 @@ def estimate(
                 f"the pre-flight cannot see {type(law).__name__}: it defines neither "
                 "collision_scales nor damping_rate, so its stiffness and damping are not "
                 "in the stable-dt estimate"
+            )
+        if not law.passive:
+            report.warnings.append(
+                f"the energy check cannot see {type(law).__name__}: it does not declare "
+                "passive = True (that it only stores energy in repulsive contacts or takes "
+                "it away), so this run is not checked for runaway energy"
             )
     scales = [s for law in laws if (s := law.collision_scales(m_eff, speed)) is not None]
     limits: list[float] = []

@@ -140,6 +140,7 @@ class WideLaw(granflow.ForceLaw):
     """A user's law that puts its results in new float64 arrays (adding nothing)."""
 
     phase = "tangential"
+    passive = True
 
     def add_forces(self, c: granflow.ContactBatch) -> None:
         c.fn = c.fn.astype(np.float64) + np.zeros(len(c.fn))

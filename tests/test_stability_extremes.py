@@ -629,6 +629,35 @@ def test_a_resumed_run_checks_energy_against_the_same_budget() -> None:
     assert info.value.step == 200 and "energy" in info.value.reason, info.value
 
 
+class Attraction(granflow.ForceLaw):
+    """A constant attraction between touching particles: it gives energy to what it pulls
+    together, so it is not ``passive``."""
+
+    def add_forces(self, c: granflow.ContactBatch) -> None:
+        c.fn -= 1000.0 * c.touch
+
+
+class AttractionPlugin:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict[str, type]:
+        return {"attraction": Attraction}
+
+
+@pytest.mark.filterwarnings("ignore:the pre-flight cannot see")
+def test_a_law_that_is_not_passive_turns_the_energy_check_off() -> None:
+    """Two discs meeting head-on and held by an attraction of 1000 (their kinetic energy
+    grows by its work, beyond anything the budget knows of): the pre-flight warns that the
+    energy check cannot see the law, and the run is not stopped for runaway energy."""
+    manager = granflow.PluginManager()
+    manager.register(AttractionPlugin())
+    sc = granflow.load_scene("two_discs", ["forces.attraction={}", "scene.steps=4000"])
+    with pytest.warns(RuntimeWarning, match="energy check cannot see Attraction"):
+        sim = granflow.Simulation(sc, manager)
+        sim.start()
+    sim.run()
+    assert_finite_summary(sim.finish())
+
+
 # -- overlapping starts ------------------------------------------------------------------------
 def placed_pair(overlap: float, **particles: Any) -> granflow.Scene:
     """Two d0 discs at rest, no gravity, Hertz only, placed overlapping by ``overlap`` d0."""

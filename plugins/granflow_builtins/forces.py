@@ -20,6 +20,7 @@ class Hertz(ForceLaw):
     """Eq. (1a): F_n = Y xi^(3/2). ``Y`` in force / length^(3/2) (paper: 1e6)."""
 
     phase = "normal"
+    passive = True  # a repulsive spring: stores energy
 
     @declare(Y=Param(positive_real, "Hertz modulus: F_n = Y xi^(3/2)", "force/length^1.5"))
     def __init__(self, Y: float) -> None:  # noqa: N803 - the paper's symbol
@@ -45,6 +46,7 @@ class Hooke(ForceLaw):
     pi sqrt(m_eff / k), independent of speed)."""
 
     phase = "normal"
+    passive = True  # a repulsive spring: stores energy
 
     @declare(k=Param(positive_real, "spring stiffness: F_n = k xi", "force/length"))
     def __init__(self, k: float) -> None:
@@ -69,6 +71,7 @@ class NormalDashpot(ForceLaw):
     """
 
     phase = "normal"
+    passive = True  # a dashpot: takes energy away
 
     @declare(
         gamma=Param(non_negative_real, "damping rate: F_n += gamma m_eff v_n", "1/s"),
@@ -98,6 +101,7 @@ class ViscousShear(ForceLaw):
     """Eq. (2a): F_t = -gamma_s m_eff v_t, ``gamma_s`` in 1/s (paper: 0 to 500 Hz)."""
 
     phase = "tangential"
+    passive = True  # takes energy away
 
     @declare(gamma_s=Param(non_negative_real, "shear damping: F_t = -gamma_s m_eff v_t", "1/s"))
     def __init__(self, gamma_s: float) -> None:
@@ -127,6 +131,7 @@ class Cundall(ForceLaw):
     """
 
     phase = "tangential_cap"
+    passive = True  # a spring capped by Coulomb: stores energy, the cap takes it away
     history = ("delta_s",)
 
     @declare(
