@@ -319,6 +319,58 @@ def test_hex_pile_rests_with_velocity_verlet() -> None:
     assert float(np.abs(sim.state.vel).max()) < 1e-3
 
 
+# -- numbers in messages -------------------------------------------------------------------
+NUMBER = r"([0-9][0-9.]*(?:e[+-]?[0-9]+)?)"
+
+
+def test_a_dt_just_past_the_limit_prints_two_different_numbers() -> None:
+    """dt 0.02 % past the pre-flight's limit: the refusal prints dt and the limit with the
+    digits that tell them apart, and by how much dt is over."""
+    omega_dt = 1.0002 * preflight_limit("velocity_verlet")
+    sc = oscillator("velocity_verlet", omega_dt).with_overrides(**{"stability.preflight": "refuse"})
+    kind, result, _ = outcome(sc, 10)
+    assert kind == "unstable" and refused_for_dt(result), result
+    found = re.search(rf"dt = {NUMBER} exceeds the estimated stable limit {NUMBER}", result.reason)
+    assert found, result.reason
+    dt, limit = found.groups()
+    assert dt != limit and float(dt) > float(limit), result.reason
+    assert "0.02 %" in result.reason
+
+
+def test_the_suggested_dt_is_printed_beside_the_present_one() -> None:
+    """The hint gives the present dt too, each with the digits that tell them apart."""
+    error = granflow.InstabilityError(7, "a reason", 0.0013301, "a basis", dt=0.0013304)
+    found = re.search(rf"try dt <= {NUMBER} instead of {NUMBER}", str(error))
+    assert found, str(error)
+    suggested, present = found.groups()
+    assert float(suggested) < float(present), str(error)
+
+
+def test_a_run_stopped_for_its_dt_names_its_dt() -> None:
+    """The free fall past half the skin per step: the hint says 'instead of 0.002'."""
+    kind, result, _ = outcome(falling_disc(2e-3), 4000)
+    assert kind == "unstable" and "instead of 0.002 " in str(result), result
+
+
+def test_steps_per_collision_just_under_ten_are_not_printed_as_ten() -> None:
+    """9.96 steps per collision is warned of as 9.96, not as 10.0 against a wish for 10."""
+    probe = granflow.Simulation(small_pile())
+    dt = probe.preflight.collision_time / 9.96
+    with pytest.warns(RuntimeWarning, match=r"only 9\.96 steps per collision"):
+        granflow.Simulation(small_pile(**{"scene.dt": dt})).check_preflight()
+
+
+def test_a_start_overlap_just_past_the_allowed_one_prints_two_different_numbers() -> None:
+    """A pair overlapping by 0.020001 of a diameter where 0.02 is allowed: the refusal prints
+    the overlap and the allowance so that they differ."""
+    kind, result, _ = outcome(placed_pair(0.020001, start_overlap=0.02), 10)
+    assert kind == "scene", result
+    found = re.search(rf"overlap by {NUMBER} of.*start_overlap = {NUMBER}", result.reason)
+    assert found, result.reason
+    overlap, allowed = found.groups()
+    assert overlap != allowed and float(overlap) > float(allowed), result.reason
+
+
 # -- stiffness -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("Y", [1e3, 1e4, 1e6, 1e8, 1e9, 1e10])
 def test_stiffness_range(Y: float) -> None:  # noqa: N803 - the paper's symbol
