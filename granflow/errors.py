@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from .numbers import apart
+
 
 class GranflowError(Exception):
     """Base class of every error granflow raises on purpose."""
@@ -35,13 +37,23 @@ class InstabilityError(GranflowError, FloatingPointError):
     exit_code = 3
 
     def __init__(
-        self, step: int, reason: str, suggested_dt: float | None = None, basis: str = ""
+        self,
+        step: int,
+        reason: str,
+        suggested_dt: float | None = None,
+        basis: str = "",
+        dt: float | None = None,
     ) -> None:
         self.step = step
         self.reason = reason
         self.suggested_dt = suggested_dt
         why = f" ({basis})" if basis else ""
-        hint = f"; try dt <= {suggested_dt:.3g}{why}" if suggested_dt else ""
+        hint = ""
+        if suggested_dt and dt:  # the present dt beside it, in digits that tell them apart
+            suggested, present = apart(suggested_dt, dt)
+            hint = f"; try dt <= {suggested} instead of {present}{why}"
+        elif suggested_dt:
+            hint = f"; try dt <= {suggested_dt:.3g}{why}"
         super().__init__(f"unstable at step {step}: {reason}{hint}")
 
 

@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 
 from .errors import SceneError
 from .interfaces import WallSet
+from .numbers import apart
 
 START_OVERLAP = 1e-9  # the default particles.start_overlap: rounding, not an overlap
 
@@ -64,13 +65,14 @@ def check_particles(positions: list, pos: np.ndarray, diam: np.ndarray, allowed:
     dist = abs(complex(pos[b] - pos[a]))
     where = "they are at the same place" if dist == 0.0 else f"centres {dist:.6g} apart"
     more = int(over.sum()) - 1
+    shown, limit = apart(worst, allowed)
     raise SceneError(
         "particles.positions",
         [positions[a], positions[b]],
-        f"particles {a} and {b} overlap by {worst:.3g} of their mean diameter at the start "
+        f"particles {a} and {b} overlap by {shown} of their mean diameter at the start "
         f"({where}, diameters {diam[a]:g} and {diam[b]:g})"
         + (f", and {more} more pairs overlap" if more else "")
-        + f"; particles.start_overlap = {allowed:g} allows less (raise it for a pile "
+        + f"; particles.start_overlap = {limit} allows less (raise it for a pile "
         "started compressed on purpose)",
     )
 
@@ -146,19 +148,19 @@ def check_walls(
     else:
         wall = f"wall segment {k[0] - n_discs}"
     more = int(over.sum()) - 1
-    found = f"particle {a} overlaps {wall} by {worst:.3g} of a diameter at the start" + (
+    shown, limit = apart(worst, max_overlap if worst > max_overlap else allowed)
+    found = f"particle {a} overlaps {wall} by {shown} of a diameter at the start" + (
         f", and {more} more particle-wall overlaps" if more else ""
     )
     if worst > max_overlap:
         raise SceneError(
             "particles.positions",
             positions[a],
-            f"{found}, past stability.max_overlap = {max_overlap:g}: every run would stop "
-            "at step 0",
+            f"{found}, past stability.max_overlap = {limit}: every run would stop at step 0",
         )
     warnings.warn(
-        f"particles.positions: {found}; the wall pushes it off with the energy the overlap "
-        "stores (particles.start_overlap silences overlaps it allows)",
+        f"particles.positions: {found}, more than particles.start_overlap = {limit} "
+        "allows; the wall pushes it off with the energy the overlap stores",
         RuntimeWarning,
         stacklevel=2,
     )

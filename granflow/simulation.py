@@ -28,6 +28,7 @@ from .errors import InstabilityError, SceneError
 from .events import Event
 from .interfaces import Integrator, Observer, Source
 from .neighbours import SORT_FROM, NeighbourList
+from .numbers import apart
 from .plugins import PluginManager, default_manager
 from .scene import Scene
 from .stability import LIMIT_MARGIN, Preflight, estimate
@@ -276,7 +277,7 @@ class Simulation:
         pf = self.preflight
         mode = self.scene.table("stability")["preflight"]
         if pf.fatal and mode == "refuse":
-            raise InstabilityError(0, pf.fatal, pf.suggested_dt, pf.suggested_basis)
+            raise InstabilityError(0, pf.fatal, pf.suggested_dt, pf.suggested_basis, self.dt)
         if mode != "off":
             for message in pf.warnings + ([pf.fatal] if pf.fatal else []):
                 warnings.warn(message, RuntimeWarning, stacklevel=2)
@@ -386,15 +387,18 @@ class Simulation:
             suggestion, basis = 0.5 * self.dt, "half the present dt"
         if not (np.isfinite(s.pos).all() and np.isfinite(s.vel).all()):
             raise InstabilityError(
-                self.step, "non-finite positions or velocities", suggestion, basis
+                self.step, "non-finite positions or velocities", suggestion, basis, self.dt
             )
         if window > self._max_overlap_allowed:
+            reached, limit = apart(
+                window / self.mean_diameter, self._max_overlap_allowed / self.mean_diameter
+            )
             raise InstabilityError(
                 self.step,
-                f"overlap reached {window / self.mean_diameter:.3g} of a diameter "
-                f"(limit {self._max_overlap_allowed / self.mean_diameter:.3g})",
+                f"overlap reached {reached} of a diameter (limit {limit})",
                 suggestion,
                 basis,
+                self.dt,
             )
         self._check_energy(suggestion, basis)
         self._check_speed()
@@ -410,13 +414,15 @@ class Simulation:
             return
         excess, tolerance = self._energy.gained(self.state, self.scene.gravity)
         if excess > tolerance:
+            gained, allowed = apart(excess, tolerance)
             raise InstabilityError(
                 self.step,
-                f"runaway energy: the particles hold {excess:.3g} more kinetic and potential "
+                f"runaway energy: the particles hold {gained} more kinetic and potential "
                 "energy than their start, the sources and the contacts' stored energy allow "
-                f"(tolerance {tolerance:.3g}): the integration is adding energy",
+                f"(tolerance {allowed}): the integration is adding energy",
                 suggestion,
                 basis,
+                self.dt,
             )
 
     def _check_speed(self) -> None:
@@ -428,14 +434,15 @@ class Simulation:
         speed = float(speeds[k]) if len(speeds) else 0.0
         if speed > self._speed_limit:
             half = 0.5 * self.neighbours.skin
+            step, limit = apart(speed * self.dt, half)
             raise InstabilityError(
                 self.step,
-                f"particle {s.ids[k]} moves {speed * self.dt:.3g} per step (speed {speed:.3g}), "
-                f"more than half the skin ({half:.3g}): the neighbour list would miss its "
-                "contacts",
+                f"particle {s.ids[k]} moves {step} per step (speed {speed:.3g}), more than "
+                f"half the skin ({limit}): the neighbour list would miss its contacts",
                 LIMIT_MARGIN * half / speed,
                 f"half the skin per step at speed {speed:.3g}, less a "
                 f"{100 * (1 - LIMIT_MARGIN):.0f} % margin",
+                self.dt,
             )
 
     # -- checkpoints -------------------------------------------------------------------------

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from .interfaces import ForceLaw, Integrator
+from .numbers import apart, over
 
 MIN_STEPS_PER_COLLISION = 10.0
 LIMIT_MARGIN = 0.8  # the suggested dt stays 20 % below the estimated stable limit
@@ -92,15 +93,19 @@ def estimate(
                     f"{speed:.3g}, within {report.suggested_basis}"
                 )
     if report.dt_limit is not None and dt > report.dt_limit:
+        shown, limit = apart(dt, report.dt_limit)
         report.fatal = (
-            f"dt = {dt:.3g} exceeds the estimated stable limit {report.dt_limit:.3g} "
-            f"of {type(integrator).__name__} at impact speed {speed:.3g}"
+            f"dt = {shown} exceeds the estimated stable limit {limit} (by "
+            f"{over(dt, report.dt_limit)}) of {type(integrator).__name__} at impact speed "
+            f"{speed:.3g}"
         )
     elif report.steps_per_collision is not None:
         if report.steps_per_collision < MIN_STEPS_PER_COLLISION:
+            steps, wanted = apart(report.steps_per_collision, MIN_STEPS_PER_COLLISION)
+            suggested, present = apart(report.suggested_dt, dt)
             report.warnings.append(
-                f"only {report.steps_per_collision:.1f} steps per collision at impact speed "
-                f"{speed:.3g} (want >= {MIN_STEPS_PER_COLLISION:.0f}); "
-                f"suggested dt <= {report.suggested_dt:.3g} ({report.suggested_basis})"
+                f"only {steps} steps per collision at impact speed {speed:.3g} (want >= "
+                f"{wanted}); suggested dt <= {suggested} instead of {present} "
+                f"({report.suggested_basis})"
             )
     return report
