@@ -24,13 +24,15 @@ from . import __version__, checkpoint, events
 from .bits import platform_key
 from .build import build, draw_diameters, masses
 from .contacts import ContactBatch, LineContacts, PairContacts
+from .energy import EnergyBudget
 from .errors import InstabilityError, SceneError
 from .events import Event
 from .interfaces import Integrator, Observer, Source
 from .neighbours import SORT_FROM, NeighbourList
+from .numbers import apart
 from .plugins import PluginManager, default_manager
 from .scene import Scene
-from .stability import Preflight, estimate
+from .stability import LIMIT_MARGIN, Preflight, estimate
 from .threads import THREAD_FROM, ChunkPool
 from .triggers import Periodic
 
@@ -60,7 +62,10 @@ def _ids(ids: np.ndarray | None) -> np.ndarray:
 
 
 class Simulation:
-    """A running scene: state, contacts, plugins, step counter and event stream."""
+    """A running scene: state, contacts, plugins, step counter and event stream.
+
+    ``check_start`` refuses explicit particles that start overlapping (``granflow.overlaps``);
+    a run resumed from a checkpoint is built without it, as it does not start at step 0."""
 
     def __init__(
         self,
@@ -69,6 +74,7 @@ class Simulation:
         observers: list[Observer] | None = None,
         output_dir: Path | None = None,
         placing: Callable[[int, int], None] | None = None,
+        check_start: bool = True,
     ) -> None:
         self.scene = scene
         self.output_dir = None if output_dir is None else Path(output_dir)
@@ -90,10 +96,11 @@ class Simulation:
         self._particle_steps = 0.0
         self.max_overlap = 0.0
         self._window_overlap = 0.0
+        self._energy: EnergyBudget | None = None  # taken at the first stability check
         nl = scene.table("neighbours")
         self.neighbours = NeighbourList(float(nl["skin"]), int(nl.get("sort_from", SORT_FROM)))
 
-        built = build(scene, self.plugins, self.rng, placing)
+        built = build(scene, self.plugins, self.rng, placing, check_start)
         self.hopper, self.walls, self.outlet_gap = built.hopper, built.walls, built.outlet_gap
         self.state, self.mean_diameter = built.state, built.mean_diameter
         self.force_laws = built.force_laws
@@ -121,10 +128,10 @@ class Simulation:
         self._check_trigger = Periodic(int(st["check_every"]))
         self._max_overlap_allowed = float(st["max_overlap"]) * self.mean_diameter
         self.preflight = self._preflight()
-        # Past half the skin per step the neighbour list can miss contacts; below that, a
-        # speed far beyond any fall over the scene's height means energy came from nowhere.
-        kinematic = 0.5 * self.neighbours.skin / self.dt
-        self._speed_limit = min(kinematic, 20.0 * max(self.preflight.speed, 0.05 * kinematic))
+        self._energy_checked = all(getattr(law, "passive", False) for law in self.force_laws)
+        # Past half the skin per step the neighbour list can miss contacts: a dt problem
+        # whatever made the particle fast (a long fall is as good a reason as any).
+        self._speed_limit = 0.5 * self.neighbours.skin / self.dt
         for source in self.sources:
             source.bind(self)
         for observer in self.observers:
@@ -204,6 +211,8 @@ class Simulation:
         a = self.state.n
         ids = self.state.insert(np.asarray(pos), np.asarray(diam), self.mass_of(diam), vel)
         self.state.acc[a:] = self.gravity
+        if self._energy is not None:  # they bring their kinetic and potential energy
+            self._energy.transfer(self.state, np.arange(a, self.state.n), self.scene.gravity, 1.0)
         self.neighbours.invalidate()
         self.emit(events.INSERTED, ids)
         return ids
@@ -216,6 +225,8 @@ class Simulation:
         if len(index) == 0:
             return np.empty(0, np.int64)
         ids = s.ids[index].copy()
+        if self._energy is not None:  # they take theirs
+            self._energy.transfer(s, index, self.scene.gravity, -1.0)
         s.alive[index] = False
         s.pos[index] = 3.0 * self.scene.d0 * ids + 1j * _PARK_Y
         s.vel[index] = 0.0
@@ -269,7 +280,7 @@ class Simulation:
         pf = self.preflight
         mode = self.scene.table("stability")["preflight"]
         if pf.fatal and mode == "refuse":
-            raise InstabilityError(0, pf.fatal, pf.suggested_dt, pf.suggested_basis)
+            raise InstabilityError(0, pf.fatal, pf.suggested_dt, pf.suggested_basis, self.dt)
         if mode != "off":
             for message in pf.warnings + ([pf.fatal] if pf.fatal else []):
                 warnings.warn(message, RuntimeWarning, stacklevel=2)
@@ -379,23 +390,62 @@ class Simulation:
             suggestion, basis = 0.5 * self.dt, "half the present dt"
         if not (np.isfinite(s.pos).all() and np.isfinite(s.vel).all()):
             raise InstabilityError(
-                self.step, "non-finite positions or velocities", suggestion, basis
+                self.step, "non-finite positions or velocities", suggestion, basis, self.dt
             )
         if window > self._max_overlap_allowed:
-            raise InstabilityError(
-                self.step,
-                f"overlap reached {window / self.mean_diameter:.3g} of a diameter "
-                f"(limit {self._max_overlap_allowed / self.mean_diameter:.3g})",
-                suggestion,
-                basis,
+            reached, limit = apart(
+                window / self.mean_diameter, self._max_overlap_allowed / self.mean_diameter
             )
-        speed = float(np.abs(s.vel[s.alive]).max(initial=0.0))
-        if speed > self._speed_limit:
             raise InstabilityError(
                 self.step,
-                f"runaway energy: speed {speed:.3g} exceeds {self._speed_limit:.3g}",
+                f"overlap reached {reached} of a diameter (limit {limit})",
                 suggestion,
                 basis,
+                self.dt,
+            )
+        self._check_energy(suggestion, basis)
+        self._check_speed()
+
+    def _check_energy(self, suggestion: float | None, basis: str) -> None:
+        """Stop a run whose particles hold more energy than gravity, the sources and the
+        contacts' stored energy can account for (``granflow.energy``); the first check takes
+        the budget. Off where some force law is not ``passive``."""
+        if not self._energy_checked:
+            return
+        if self._energy is None:
+            self._energy = EnergyBudget.take(self.state, self.scene.gravity, self.contact_groups)
+            return
+        excess, tolerance = self._energy.gained(self.state, self.scene.gravity)
+        if excess > tolerance:
+            gained, allowed = apart(excess, tolerance)
+            raise InstabilityError(
+                self.step,
+                f"runaway energy: the particles hold {gained} more kinetic and potential "
+                "energy than their start, the sources and the contacts' stored energy allow "
+                f"(tolerance {allowed}): the integration is adding energy",
+                suggestion,
+                basis,
+                self.dt,
+            )
+
+    def _check_speed(self) -> None:
+        """Stop a particle that moves more than half the skin per step, with the dt that
+        keeps it under that at its speed."""
+        s = self.state
+        speeds = np.abs(s.vel) * s.alive
+        k = int(np.argmax(speeds)) if len(speeds) else 0
+        speed = float(speeds[k]) if len(speeds) else 0.0
+        if speed > self._speed_limit:
+            half = 0.5 * self.neighbours.skin
+            step, limit = apart(speed * self.dt, half)
+            raise InstabilityError(
+                self.step,
+                f"particle {s.ids[k]} moves {step} per step (speed {speed:.3g}), more than "
+                f"half the skin ({limit}): the neighbour list would miss its contacts",
+                LIMIT_MARGIN * half / speed,
+                f"half the skin per step at speed {speed:.3g}, less a "
+                f"{100 * (1 - LIMIT_MARGIN):.0f} % margin",
+                self.dt,
             )
 
     # -- checkpoints -------------------------------------------------------------------------
@@ -425,17 +475,19 @@ class Simulation:
                     "cannot change the physics of a recorded run "
                     "(only observers, steps and the output folder may change)",
                 )
-        sim = cls(scene or recorded, plugins, observers, output_dir)
+        # the run started long ago: its start was checked then, and is not its state now
+        sim = cls(scene or recorded, plugins, observers, output_dir, check_start=False)
         checkpoint.restore(sim, meta, arrays)
         return sim
 
     def checkpoint_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        """The run's own part of a checkpoint: step, overlaps, event counters and log digest,
-        the line walls present and the generator's state."""
+        """The run's own part of a checkpoint: step, overlaps, energy budget, event counters
+        and log digest, the line walls present and the generator's state."""
         meta = {
             "step": self.step,
             "max_overlap": self.max_overlap,
             "window_overlap": self._window_overlap,
+            "energy": None if self._energy is None else self._energy.to_dict(),
             "event_counts": dict(self.event_counts),
             "next_event_id": self._next_event_id,
             "log_digest": self.log_digest,
@@ -459,6 +511,8 @@ class Simulation:
         self.stopped = meta.get("stopped")
         self.max_overlap = float(meta["max_overlap"])
         self._window_overlap = float(meta["window_overlap"])
+        energy = meta.get("energy")  # absent from checkpoints made before the energy check
+        self._energy = None if energy is None else EnergyBudget(**energy)
         lifecycle = (events.RUN_STARTED, events.RUN_ENDED)  # counted afresh by each segment
         self.event_counts.update(
             {k: v for k, v in meta["event_counts"].items() if k not in lifecycle}

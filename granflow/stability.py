@@ -1,4 +1,5 @@
-"""The pre-flight stability estimate and the in-run checks for NaN, overlap and runaway.
+"""The pre-flight stability estimate (the in-run checks for NaN, overlap, runaway energy and
+speed are ``Simulation._check_stability``, the energy budget ``granflow.energy``).
 
 Before a run the force laws report the collision time and peak stiffness of a head-on
 impact at the scene's characteristic speed (free fall over its height, or its fastest
@@ -12,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from .interfaces import ForceLaw, Integrator
+from .numbers import apart, over
 
 MIN_STEPS_PER_COLLISION = 10.0
 LIMIT_MARGIN = 0.8  # the suggested dt stays 20 % below the estimated stable limit
@@ -57,6 +59,12 @@ def estimate(
                 "collision_scales nor damping_rate, so its stiffness and damping are not "
                 "in the stable-dt estimate"
             )
+        if not getattr(law, "passive", False):  # a law need not subclass ForceLaw
+            report.warnings.append(
+                f"the energy check cannot see {type(law).__name__}: it does not declare "
+                "passive = True (that it only stores energy in repulsive contacts or takes "
+                "it away), so this run is not checked for runaway energy"
+            )
     scales = [s for law in laws if (s := law.collision_scales(m_eff, speed)) is not None]
     limits: list[float] = []
     if scales:
@@ -85,15 +93,19 @@ def estimate(
                     f"{speed:.3g}, within {report.suggested_basis}"
                 )
     if report.dt_limit is not None and dt > report.dt_limit:
+        shown, limit = apart(dt, report.dt_limit)
         report.fatal = (
-            f"dt = {dt:.3g} exceeds the estimated stable limit {report.dt_limit:.3g} "
-            f"of {type(integrator).__name__} at impact speed {speed:.3g}"
+            f"dt = {shown} exceeds the estimated stable limit {limit} (by "
+            f"{over(dt, report.dt_limit)}) of {type(integrator).__name__} at impact speed "
+            f"{speed:.3g}"
         )
     elif report.steps_per_collision is not None:
         if report.steps_per_collision < MIN_STEPS_PER_COLLISION:
+            steps, wanted = apart(report.steps_per_collision, MIN_STEPS_PER_COLLISION)
+            suggested, present = apart(report.suggested_dt, dt)
             report.warnings.append(
-                f"only {report.steps_per_collision:.1f} steps per collision at impact speed "
-                f"{speed:.3g} (want >= {MIN_STEPS_PER_COLLISION:.0f}); "
-                f"suggested dt <= {report.suggested_dt:.3g} ({report.suggested_basis})"
+                f"only {steps} steps per collision at impact speed {speed:.3g} (want >= "
+                f"{wanted}); suggested dt <= {suggested} instead of {present} "
+                f"({report.suggested_basis})"
             )
     return report

@@ -15,8 +15,10 @@ more than 1.5x between the first and the last quarter of 1,200 steps.
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from math import comb
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,6 +26,7 @@ import pytest
 from granflow_builtins.integrators import Gear5
 
 import granflow
+from granflow.cli import main
 
 INTEGRATORS = ["velocity_verlet", "semi_implicit_euler", "gear5"]
 PAPER = {
@@ -163,7 +166,7 @@ def oscillator(integrator: str, omega_dt: float, k: float = 1e5, **extra: Any) -
     return scene(
         scene={"dt": omega_dt / omega, "gravity": 0.0},
         walls={"model": "line_wall", "segments": segments},
-        particles={"positions": [[START, 0.0]]},
+        particles={"positions": [[START, 0.0]], "start_overlap": 2 * PRELOAD},
         forces=forces,
         integrator={"name": integrator},
         stability={"preflight": "off", "check_every": 10**9},
@@ -316,6 +319,58 @@ def test_hex_pile_rests_with_velocity_verlet() -> None:
     assert float(np.abs(sim.state.vel).max()) < 1e-3
 
 
+# -- numbers in messages -------------------------------------------------------------------
+NUMBER = r"([0-9][0-9.]*(?:e[+-]?[0-9]+)?)"
+
+
+def test_a_dt_just_past_the_limit_prints_two_different_numbers() -> None:
+    """dt 0.02 % past the pre-flight's limit: the refusal prints dt and the limit with the
+    digits that tell them apart, and by how much dt is over."""
+    omega_dt = 1.0002 * preflight_limit("velocity_verlet")
+    sc = oscillator("velocity_verlet", omega_dt).with_overrides(**{"stability.preflight": "refuse"})
+    kind, result, _ = outcome(sc, 10)
+    assert kind == "unstable" and refused_for_dt(result), result
+    found = re.search(rf"dt = {NUMBER} exceeds the estimated stable limit {NUMBER}", result.reason)
+    assert found, result.reason
+    dt, limit = found.groups()
+    assert dt != limit and float(dt) > float(limit), result.reason
+    assert "0.02 %" in result.reason
+
+
+def test_the_suggested_dt_is_printed_beside_the_present_one() -> None:
+    """The hint gives the present dt too, each with the digits that tell them apart."""
+    error = granflow.InstabilityError(7, "a reason", 0.0013301, "a basis", dt=0.0013304)
+    found = re.search(rf"try dt <= {NUMBER} instead of {NUMBER}", str(error))
+    assert found, str(error)
+    suggested, present = found.groups()
+    assert float(suggested) < float(present), str(error)
+
+
+def test_a_run_stopped_for_its_dt_names_its_dt() -> None:
+    """The free fall past half the skin per step: the hint says 'instead of 0.002'."""
+    kind, result, _ = outcome(falling_disc(2e-3), 4000)
+    assert kind == "unstable" and "instead of 0.002 " in str(result), result
+
+
+def test_steps_per_collision_just_under_ten_are_not_printed_as_ten() -> None:
+    """9.96 steps per collision is warned of as 9.96, not as 10.0 against a wish for 10."""
+    probe = granflow.Simulation(small_pile())
+    dt = probe.preflight.collision_time / 9.96
+    with pytest.warns(RuntimeWarning, match=r"only 9\.96 steps per collision"):
+        granflow.Simulation(small_pile(**{"scene.dt": dt})).check_preflight()
+
+
+def test_a_start_overlap_just_past_the_allowed_one_prints_two_different_numbers() -> None:
+    """A pair overlapping by 0.020001 of a diameter where 0.02 is allowed: the refusal prints
+    the overlap and the allowance so that they differ."""
+    kind, result, _ = outcome(placed_pair(0.020001, start_overlap=0.02), 10)
+    assert kind == "scene", result
+    found = re.search(rf"overlap by {NUMBER} of.*start_overlap = {NUMBER}", result.reason)
+    assert found, result.reason
+    overlap, allowed = found.groups()
+    assert overlap != allowed and float(overlap) > float(allowed), result.reason
+
+
 # -- stiffness -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("Y", [1e3, 1e4, 1e6, 1e8, 1e9, 1e10])
 def test_stiffness_range(Y: float) -> None:  # noqa: N803 - the paper's symbol
@@ -356,7 +411,7 @@ def slope(alpha_deg: float, mu: float) -> granflow.Scene:
             "model": "line_wall",
             "segments": [{"a": [ends[0].real, ends[0].imag], "b": [ends[1].real, ends[1].imag]}],
         },
-        particles={"positions": [[start.real, start.imag]]},
+        particles={"positions": [[start.real, start.imag]], "start_overlap": 0.01},
         forces=forces,
     )
 
@@ -416,7 +471,7 @@ def resting_disc(
     return scene(
         scene={"dt": dt},
         walls={"model": "line_wall", "segments": [{"a": [-5.0, 0.0], "b": [5.0, 0.0]}]},
-        particles={"positions": [[0.0, 0.4 + START]]},
+        particles={"positions": [[0.0, 0.4 + START]], "start_overlap": 0.15},
         forces={"hooke": {"k": 100.0}, "normal_dashpot": {"gamma": gamma_dt / dt}},
         integrator={"name": integrator},
         numerics={"dtype": dtype},
@@ -572,30 +627,234 @@ def test_zero_and_one_particle_without_walls(count: int) -> None:
     assert kind == "ok", result
 
 
+# -- free fall and runaway energy ---------------------------------------------------------------
+def falling_disc(dt: float) -> granflow.Scene:
+    """A d0 disc falling freely from rest (no walls, nothing to hit), g = 10, skin 0.2 d0."""
+    return scene(
+        scene={"dt": dt}, particles={"positions": [[0.0, 0.0]]}, forces={"hertz": {"Y": 1e6}}
+    )
+
+
+def test_a_long_free_fall_is_not_unstable() -> None:
+    """A free fall conserves its mechanical energy whatever its speed: 8 s at dt = 1e-3
+    reaches 80 d0/s, 0.08 d0 a step (under half the skin), and runs."""
+    kind, result, sim = outcome(falling_disc(1e-3), 8000)
+    assert kind == "ok", result
+    assert abs(complex(sim.state.vel[0])) == pytest.approx(80.0)
+
+
+def test_a_fall_faster_than_the_neighbour_list_asks_for_the_dt_that_follows_it() -> None:
+    """At dt = 2e-3 the disc passes half the skin per step (0.1 d0, 50 d0/s) after 5 s: the
+    run stops saying so, and the dt it suggests moves the disc 80 % of half the skin per step
+    at its speed, not a collision estimate."""
+    kind, result, sim = outcome(falling_disc(2e-3), 4000)
+    assert kind == "unstable", result
+    assert "half the skin" in result.reason
+    speed = abs(complex(sim.state.vel[0]))
+    assert 50.0 < speed < 53.0
+    assert result.suggested_dt == pytest.approx(0.8 * 0.1 / speed, rel=1e-9)
+
+
+def test_energy_from_nowhere_is_caught_before_the_speed_limit() -> None:
+    """Semi-implicit Euler at gamma dt = 2.1 on one dashpot contact (pre-flight off) pumps
+    energy into the resting disc: kinetic 1.2 at step 150, 1.6e4 at step 200, still under
+    half the skin per step (181 of 500 d0/s). The check at step 200 stops it for the energy
+    it gained beyond gravity's work, with the pre-flight's dt."""
+    sc = resting_disc("semi_implicit_euler", 2.1).with_overrides(**{"stability.check_every": 100})
+    kind, result, sim = outcome(sc, 500)
+    assert kind == "unstable", result
+    assert result.step == 200 and "energy" in result.reason, result
+    assert float(np.abs(sim.state.vel).max()) < 0.5 * 0.2 / sc.dt
+    assert result.suggested_dt == pytest.approx(sim.preflight.suggested_dt)
+
+
+def test_a_resumed_run_checks_energy_against_the_same_budget() -> None:
+    """A checkpoint keeps the energy budget: resumed at step 100, the run above stops at step
+    200 for the energy it gained, as the uninterrupted one does (a budget taken afresh at
+    the resumption would count the gained energy in)."""
+    sc = resting_disc("semi_implicit_euler", 2.1).with_overrides(**{"stability.check_every": 100})
+    sim = granflow.Simulation(sc)
+    sim.run(100)
+    resumed = granflow.Simulation.from_checkpoint(sim.checkpoint())
+    with pytest.raises(granflow.InstabilityError) as info:
+        resumed.run(400)
+    assert info.value.step == 200 and "energy" in info.value.reason, info.value
+
+
+class Attraction(granflow.ForceLaw):
+    """A constant attraction between touching particles: it gives energy to what it pulls
+    together, so it is not ``passive``."""
+
+    def add_forces(self, c: granflow.ContactBatch) -> None:
+        c.fn -= 1000.0 * c.touch
+
+
+class AttractionPlugin:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict[str, type]:
+        return {"attraction": Attraction}
+
+
+@pytest.mark.filterwarnings("ignore:the pre-flight cannot see")
+def test_a_law_that_is_not_passive_turns_the_energy_check_off() -> None:
+    """Two discs meeting head-on and held by an attraction of 1000 (their kinetic energy
+    grows by its work, beyond anything the budget knows of): the pre-flight warns that the
+    energy check cannot see the law, and the run is not stopped for runaway energy."""
+    manager = granflow.PluginManager()
+    manager.register(AttractionPlugin())
+    sc = granflow.load_scene("two_discs", ["forces.attraction={}", "scene.steps=4000"])
+    with pytest.warns(RuntimeWarning, match="energy check cannot see Attraction"):
+        sim = granflow.Simulation(sc, manager)
+        sim.start()
+    sim.run()
+    assert_finite_summary(sim.finish())
+
+
 # -- overlapping starts ------------------------------------------------------------------------
-@pytest.mark.parametrize("overlap", [0.02, 0.1, 0.5, 1.0])
-def test_particles_placed_overlapping(overlap: float) -> None:
-    """Two discs placed overlapping by ``overlap`` d0: up to the max_overlap check (0.25)
-    they fly apart without gaining energy (kinetic energy after <= Hertz energy before,
-    +1 %); beyond it the run stops at step 0 naming the overlap; at the same point the scene
-    is refused (no contact normal exists)."""
+def placed_pair(overlap: float, **particles: Any) -> granflow.Scene:
+    """Two d0 discs at rest, no gravity, Hertz only, placed overlapping by ``overlap`` d0."""
     x = 0.5 * (1.0 - overlap)
-    sc = scene(
+    return scene(
         scene={"dt": 1e-6, "gravity": 0.0},
-        particles={"positions": [[-x, 0.0], [x, 0.0]]},
+        particles={"positions": [[-x, 0.0], [x, 0.0]]} | particles,
         forces={"hertz": {"Y": 1e6}},
     )
-    kind, result, sim = outcome(sc, 3000)
-    if overlap == 1.0:
-        assert kind == "scene" and result.field == "particles.positions"
-        return
-    if overlap > 0.25:
-        assert kind == "unstable" and result.step == 0 and "overlap" in result.reason
-        return
+
+
+def overlap_share(reason: str) -> float:
+    """The overlap a start refusal gives, as a share of a diameter."""
+    found = re.search(r"overlap by ([0-9.e+-]+) of", reason)
+    assert found, reason
+    return float(found.group(1))
+
+
+@pytest.mark.parametrize("overlap", [0.02, 0.1, 0.5, 1.0])
+def test_particles_placed_overlapping_are_refused(overlap: float) -> None:
+    """Explicit particles overlapping at the start are bad input whatever dt is: a SceneError
+    naming ``particles.positions``, the pair and how much they overlap as a share of their
+    mean diameter (at 1.0 they are at the same place)."""
+    kind, result, _ = outcome(placed_pair(overlap), 10)
+    assert kind == "scene", result
+    assert result.field == "particles.positions"
+    assert "particles 0 and 1" in result.reason
+    assert overlap_share(result.reason) == pytest.approx(overlap, rel=1e-3)
+
+
+def test_a_diameter_list_that_makes_particles_overlap_is_refused() -> None:
+    """Centres 1 d0 apart are fine for d0 discs, not with diameters 1.2 and 1.0: they overlap
+    by 0.1 d0, 1/11 of their mean diameter."""
+    sc = placed_pair(0.0, diameters=[1.2, 1.0])
+    kind, result, _ = outcome(sc, 10)
+    assert kind == "scene" and result.field == "particles.positions", result
+    assert "particles 0 and 1" in result.reason
+    assert overlap_share(result.reason) == pytest.approx(0.1 / 1.1, rel=1e-3)
+
+
+def test_a_rounding_overlap_is_not_an_overlap() -> None:
+    """Discs that touch up to rounding (an overlap of 1e-12 d0) start as given."""
+    kind, result, _ = outcome(placed_pair(1e-12), 10)
+    assert kind == "ok", result
+
+
+@pytest.mark.parametrize("overlap", [0.02, 0.1])
+def test_a_start_overlap_allowed_on_purpose_flies_apart(overlap: float) -> None:
+    """``particles.start_overlap`` allows a start compressed on purpose (a settled pile's
+    positions): the pair then flies apart without gaining energy (kinetic energy after <=
+    the Hertz energy 2/5 Y xi^(5/2) before, +1 %)."""
+    kind, result, sim = outcome(placed_pair(overlap, start_overlap=0.15), 3000)
     assert kind == "ok", result
     stored = 0.4 * 1e6 * overlap**2.5
     kinetic = 0.5 * float(np.sum(sim.state.mass * np.abs(sim.state.vel) ** 2))
     assert 0 < kinetic <= 1.01 * stored
+
+
+def test_a_resumed_run_is_not_refused_for_how_it_started() -> None:
+    """The start check is of step 0: a run built without it (as one recorded before it was
+    made) resumes from its checkpoint, which is not at its start."""
+    sim = granflow.Simulation(placed_pair(0.1), check_start=False)
+    sim.run(20)
+    resumed = granflow.Simulation.from_checkpoint(sim.checkpoint())
+    resumed.run(20)
+    assert resumed.step == 40
+
+
+def test_a_start_overlap_past_the_overlap_check_is_refused() -> None:
+    """A start overlap at or past ``stability.max_overlap`` would stop every run at step 0:
+    the key itself is refused."""
+    with pytest.raises(granflow.SceneError) as info:
+        granflow.Simulation(placed_pair(0.02, start_overlap=0.3))
+    assert info.value.field == "particles.start_overlap"
+    assert "stability.max_overlap" in info.value.reason
+
+
+def on_a_wall(model: str, overlap: float, **particles: Any) -> granflow.Scene:
+    """A d0 disc overlapping by ``overlap`` d0 the floor line wall y = 0 (``line_wall``) or,
+    straight above it, a 0.4 d0 wall disc of a floor of them (``particle_wall``)."""
+    walls = {"model": model, "segments": [{"a": [-5.0, 0.0], "b": [5.0, 0.0]}]}
+    if model == "particle_wall":
+        walls["diameters"] = [0.4]
+        probe = granflow.Simulation(scene(walls=walls, particles={"positions": [[0.0, 9.0]]}))
+        disc = complex(probe.state.pos_all[probe.state.n_walls // 2])
+        where = disc + 1j * (0.7 - overlap)
+    else:
+        where = 1j * (0.5 - overlap)
+    return scene(
+        walls=walls,
+        particles={"positions": [[where.real, where.imag]]} | particles,
+        forces=PAPER,
+    )
+
+
+@pytest.mark.parametrize("model", ["line_wall", "particle_wall"])
+def test_a_particle_pressed_into_a_wall_at_the_start_is_warned_of(model: str) -> None:
+    """A start overlap with a wall (a segment or a wall disc) pushes the particle off the
+    wall, which no dt changes; below ``stability.max_overlap`` it is warned of, naming the
+    particle, the wall and the overlap, and the run goes on."""
+    kind = "wall segment 0" if model == "line_wall" else "wall disc"
+    with pytest.warns(RuntimeWarning, match=rf"particles.positions.*particle 0.*{kind}"):
+        sim = granflow.Simulation(on_a_wall(model, 0.05))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim.run(200)
+        assert_finite_summary(sim.finish())
+
+
+@pytest.mark.parametrize("model", ["line_wall", "particle_wall"])
+def test_a_particle_deep_in_a_wall_at_the_start_is_refused(model: str) -> None:
+    """Past ``stability.max_overlap`` (0.25 d0) every run would stop at step 0 whatever dt
+    is: a SceneError naming ``particles.positions``, the particle and the limit."""
+    with pytest.raises(granflow.SceneError) as info:
+        granflow.Simulation(on_a_wall(model, 0.3))
+    assert info.value.field == "particles.positions"
+    assert "particle 0" in info.value.reason and "stability.max_overlap" in info.value.reason
+
+
+def test_a_wall_overlap_within_the_allowed_start_overlap_is_quiet() -> None:
+    """A disc resting on a floor at its static overlap, allowed by ``particles.start_overlap``,
+    starts without a warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        granflow.Simulation(on_a_wall("line_wall", 0.002, start_overlap=0.01)).run(10)
+
+
+def test_overlapping_start_exits_2_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """From the command line an overlapping start is one line naming the field and the pair,
+    exit 2, and no output folder."""
+    path = tmp_path / "pair.toml"
+    path.write_text(
+        '[scene]\nname = "pair"\ndt = 1e-4\nsteps = 10\ngravity = 0.0\n'
+        "[particles]\npositions = [[-0.25, 0.0], [0.25, 0.0]]\n"
+        "[forces.hertz]\nY = 1e6\n"
+    )
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--out", str(out), "--no-record"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert "particles.positions" in err[0] and "particles 0 and 1" in err[0]
+    assert "0.5 of" in err[0]
+    assert not out.exists()
 
 
 def test_single_precision_keeps_the_stability_limits() -> None:
