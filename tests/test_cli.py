@@ -76,10 +76,22 @@ def test_clearly_unstable_dt_exits_3(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 def test_instability_during_run_exits_3(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    args = ["run", "small_hopper", "--out", str(tmp_path / "r"), "--set", "forces.hertz.Y=20"]
+    args = ["run", "small_hopper", "--out", str(tmp_path / "r"), "--dt", "3e-3"]
+    args += ["--set", "stability.preflight='off'"]
     assert main(args) == 3
     err = capsys.readouterr().err
     assert "unstable at step" in err and "try dt <=" in err
+
+
+def test_contacts_too_soft_for_the_load_are_not_blamed_on_dt(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Y = 20 lets the pile sink into itself past stability.max_overlap without gaining
+    energy: a smaller dt would not help, so none is suggested."""
+    args = ["run", "small_hopper", "--out", str(tmp_path / "r"), "--set", "forces.hertz.Y=20"]
+    assert main(args) == 3
+    err = capsys.readouterr().err
+    assert "overlap reached" in err and "too soft" in err and "try dt" not in err, err
 
 
 def test_scenes_and_plugins_listing(capsys: pytest.CaptureFixture[str]) -> None:
