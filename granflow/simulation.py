@@ -392,30 +392,42 @@ class Simulation:
             raise InstabilityError(
                 self.step, "non-finite positions or velocities", suggestion, basis, self.dt
             )
+        gain = self._energy_gain()
         if window > self._max_overlap_allowed:
             reached, limit = apart(
                 window / self.mean_diameter, self._max_overlap_allowed / self.mean_diameter
             )
-            raise InstabilityError(
-                self.step,
-                f"overlap reached {reached} of a diameter (limit {limit})",
-                suggestion,
-                basis,
-                self.dt,
-            )
-        self._check_energy(suggestion, basis)
+            overlap = f"overlap reached {reached} of a diameter (limit {limit})"
+            if gain is not None and gain[0] <= gain[1]:  # sinking, not pumped: not dt
+                raise InstabilityError(
+                    self.step,
+                    f"{overlap} while the particles gained no energy: the contacts are too "
+                    "soft for the load, which no smaller dt cures (stiffen the normal force "
+                    "law, or allow more with stability.max_overlap)",
+                )
+            raise InstabilityError(self.step, overlap, suggestion, basis, self.dt)
+        self._check_energy(gain, suggestion, basis)
         self._check_speed()
 
-    def _check_energy(self, suggestion: float | None, basis: str) -> None:
-        """Stop a run whose particles hold more energy than gravity, the sources and the
-        contacts' stored energy can account for (``granflow.energy``); the first check takes
-        the budget. Off where some force law is not ``passive``."""
+    def _energy_gain(self) -> tuple[float, float] | None:
+        """The energy the particles hold beyond what gravity, the sources and the contacts'
+        stored energy account for, and its tolerance (``granflow.energy``); None at the
+        first check, which takes the budget, and where some force law is not ``passive``."""
         if not self._energy_checked:
-            return
+            return None
         if self._energy is None:
             self._energy = EnergyBudget.take(self.state, self.scene.gravity, self.contact_groups)
+            return None
+        return self._energy.gained(self.state, self.scene.gravity)
+
+    def _check_energy(
+        self, gain: tuple[float, float] | None, suggestion: float | None, basis: str
+    ) -> None:
+        """Stop a run whose particles hold more energy than the budget allows: the
+        integration is adding energy, which a smaller dt cures."""
+        if gain is None:
             return
-        excess, tolerance = self._energy.gained(self.state, self.scene.gravity)
+        excess, tolerance = gain
         if excess > tolerance:
             gained, allowed = apart(excess, tolerance)
             raise InstabilityError(

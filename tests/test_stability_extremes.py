@@ -77,8 +77,10 @@ def outcome(sc: granflow.Scene, steps: int) -> tuple[str, Any, granflow.Simulati
             summary = sim.finish()
     except granflow.InstabilityError as exc:
         assert exc.reason and exc.step >= 0
-        assert exc.suggested_dt is not None and math.isfinite(exc.suggested_dt)
-        assert exc.suggested_dt > 0
+        if exc.suggested_dt is None:  # dt is not the cause, and the message says what is
+            assert "no smaller dt cures" in exc.reason, exc.reason
+        else:
+            assert math.isfinite(exc.suggested_dt) and exc.suggested_dt > 0
         assert_finite_summary(sim.summary())
         return "unstable", exc, sim
     assert_finite_summary(summary)
