@@ -1,5 +1,6 @@
 """Numbers over an ensemble of seeds: the mean, the seed standard error (std with ddof = 1
-over sqrt n; none below two values) and the count, as every result states them."""
+over sqrt n) and the count, as every result states them. One value has a mean but no
+standard error: None (null in JSON, NaN in a Parquet column, ``floats``)."""
 
 from __future__ import annotations
 
@@ -20,12 +21,20 @@ class Estimate:
 
     @classmethod
     def of(cls, values: list[Any]) -> Estimate:
-        """The estimate from the finite numbers among ``values`` (bools count as 0/1)."""
+        """The estimate from the finite numbers among ``values`` (bools count as 0/1; None,
+        NaN, infinities and anything that is not a number are left out)."""
         a = np.array([float(v) for v in values if number(v)], float)
         if not len(a):
             return cls(None, None, 0)
         sem = float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else None
         return cls(float(a.mean()), sem, len(a))
+
+    def floats(self) -> tuple[float, float]:
+        """(mean, sem) with NaN for what there is not, for a table's float columns."""
+        return (
+            math.nan if self.mean is None else self.mean,
+            math.nan if self.sem is None else self.sem,
+        )
 
     def text(self, digits: int = 3) -> str:
         """``mean ± sem`` (``mean`` alone from one value, ``n/a`` from none)."""

@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
+from ..ensemble import Estimate
 from ..errors import GranflowError, SceneError
 from ..io import atomic_write
-from ..study.beverloo import groups, law, mean_sem, ok_rows
+from ..study.beverloo import groups, law, ok_rows
 from .base import pyplot
 
 SKIP = {"seed", "steps", "simulated_time", "task_time_s"}
@@ -44,19 +45,22 @@ def _positions(values: list[Any]) -> tuple[dict[Any, float], list[str] | None]:
 
 def _ensemble(ax: Any, seeds: list[int], values: list[Any]) -> None:
     """Each seed's value, and the mean with its standard error as a band."""
-    mean, sem = mean_sem(values)
+    estimate = Estimate.of(values)
     ax.plot(seeds, [math.nan if v is None else v for v in values], "o", color="C0")
-    ax.axhline(mean, color="C1")
-    ax.axhspan(mean - sem, mean + sem, color="C1", alpha=0.25)
-    ax.set_title(f"{mean:.4g} ± {sem:.2g} (n = {len(values)})", fontsize=8)
+    if estimate.mean is not None:
+        ax.axhline(estimate.mean, color="C1")
+    if estimate.mean is not None and estimate.sem is not None:
+        low, high = estimate.mean - estimate.sem, estimate.mean + estimate.sem
+        ax.axhspan(low, high, color="C1", alpha=0.25)
+    ax.set_title(f"{estimate.text(4)} (n = {estimate.n})", fontsize=8)
 
 
 def _grid_points(ax: Any, x: list[float], y: list[Any], colour: str, label: str) -> None:
     """Each run as a faint point, each grid point's mean with its standard-error bar."""
     ax.plot(x, [math.nan if v is None else v for v in y], ".", color=colour, alpha=0.4)
     points = sorted(set(x))
-    stats = [mean_sem([v for xv, v in zip(x, y, strict=True) if xv == p]) for p in points]
-    means, errors = [m for m, _ in stats], [e for _, e in stats]
+    stats = [Estimate.of([v for xv, v in zip(x, y, strict=True) if xv == p]) for p in points]
+    means, errors = zip(*(s.floats() for s in stats), strict=True) if stats else ((), ())
     ax.errorbar(points, means, yerr=errors, fmt="o-", color=colour, capsize=3, label=label or None)
 
 
@@ -96,7 +100,8 @@ def _beverloo_figure(fits: list[dict], path: Path) -> Path:
     for k, entry in enumerate(fits):
         colour = f"C{k % 10}"
         D, W = np.array(entry["outlet"]), np.array(entry["rate_mean"])
-        ax.errorbar(D, W, yerr=entry["rate_sem"], fmt="o", color=colour, capsize=3)
+        sem = [math.nan if e is None else e for e in entry["rate_sem"]]  # one seed: none
+        ax.errorbar(D, W, yerr=sem, fmt="o", color=colour, capsize=3)
         grid = np.linspace(0.8 * D.min(), D.max(), 200) if len(D) else D
         fixed, free = entry.get("fixed", {}), entry.get("free", {})
         if "C" in fixed:

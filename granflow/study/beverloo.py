@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.discharge import fit_beverloo, fit_beverloo_free
+from ..ensemble import Estimate
 from ..errors import SceneError
 from ..io import write_json
 from .table import read_table
@@ -28,33 +29,26 @@ def groups(rows: list[dict[str, Any]], others: list[str]) -> dict[str, list[dict
     return groups
 
 
-def mean_sem(values: list[float]) -> tuple[float, float]:
-    """Mean and standard error of the finite values (NaN without any)."""
-    a = np.asarray([v for v in values if v is not None and math.isfinite(v)], float)
-    if not len(a):
-        return math.nan, math.nan
-    return float(a.mean()), float(a.std(ddof=1) / math.sqrt(len(a))) if len(a) > 1 else 0.0
-
-
 def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> list[dict]:
     """Per group of the other grid keys: the seed means of the rate per outlet and both
     Beverloo fits (weighted by the seed standard errors), or the reason there is none."""
     fits = []
     for label, members in groups(rows, others).items():
         outlets = sorted({r[OUTLET] for r in members})
-        stats = [mean_sem([r.get(RATE) for r in members if r[OUTLET] == D]) for D in outlets]
-        keep = [k for k, s in enumerate(stats) if math.isfinite(s[0])]
-        D = np.array([outlets[k] for k in keep], float)
-        W = np.array([stats[k][0] for k in keep])
-        err = np.array([stats[k][1] for k in keep])
-        sigma = err if len(err) and (err > 0).all() else None
+        stats = [Estimate.of([r.get(RATE) for r in members if r[OUTLET] == D]) for D in outlets]
+        kept = [(D, s) for D, s in zip(outlets, stats, strict=True) if s.mean is not None]
+        D = np.array([d for d, _ in kept], float)
+        W = np.array([s.mean for _, s in kept], float)
+        sems = [s.sem for _, s in kept]  # None from one seed: then the fit is unweighted
+        weighted = bool(kept) and all(e is not None and e > 0 for e in sems)
+        sigma = np.array(sems, float) if weighted else None
         entry: dict[str, Any] = {
             "group": label,
             "rho_per_d0_squared": RHO,
             "g": g,
             "outlet": D.tolist(),
             "rate_mean": W.tolist(),
-            "rate_sem": err.tolist(),
+            "rate_sem": sems,
         }
         for name, fit in (("fixed", fit_beverloo), ("free", fit_beverloo_free)):
             try:

@@ -4,16 +4,15 @@ each written atomically as Parquet with a CSV twin."""
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 
+from ..ensemble import Estimate
 from ..io import atomic_write
 
 LEAD = ("seed",)
@@ -78,8 +77,9 @@ def _numeric(table: pa.Table, skip: Iterable[str]) -> list[str]:
 
 
 def aggregate(table: pa.Table, columns: list[str]) -> pa.Table:
-    """Per grid point: runs, failed, and for each numeric metric over the ok runs its mean,
-    standard error over seeds (std with ddof = 1 over sqrt n) and n."""
+    """Per grid point: runs, failed, and for each numeric metric over the ok runs its
+    ``Estimate``: mean, seed standard error and n, NaN where there is none (a sem from one
+    run, a mean from none)."""
     rows = table.to_pylist()
     metrics = _numeric(table, ["seed", *columns])
     groups: dict[tuple, list[dict[str, Any]]] = {}
@@ -91,12 +91,9 @@ def aggregate(table: pa.Table, columns: list[str]) -> pa.Table:
         ok = [r for r in members if r["status"] == "ok"]
         entry["runs"], entry["failed"] = len(members), len(members) - len(ok)
         for m in metrics:
-            values = np.array([r[m] for r in ok if r.get(m) is not None], float)
-            values = values[np.isfinite(values)]
-            n = len(values)
-            entry[f"{m}.mean"] = float(values.mean()) if n else None
-            entry[f"{m}.sem"] = float(values.std(ddof=1) / math.sqrt(n)) if n > 1 else None
-            entry[f"{m}.n"] = n
+            estimate = Estimate.of([r.get(m) for r in ok])
+            entry[f"{m}.mean"], entry[f"{m}.sem"] = estimate.floats()
+            entry[f"{m}.n"] = estimate.n
         out.append(entry)
     return to_table(out)
 
