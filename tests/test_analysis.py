@@ -12,7 +12,7 @@ from granflow.analysis import (
     GaussianField,
     WindowMean,
     axis_density,
-    beverloo,
+    beverloo_law,
     box_density,
     coarse_grained_density,
     crossing_rate,
@@ -20,6 +20,7 @@ from granflow.analysis import (
     cutoffs,
     discharge_rate,
     fit_beverloo,
+    fit_beverloo_free,
     fit_slope,
     measurement_tilt,
     power_spectrum,
@@ -29,6 +30,7 @@ from granflow.analysis import (
     shot_noise_psd,
     shot_noise_spectrum,
 )
+from granflow.analysis.beverloo import RHO, K, coefficient
 
 
 def triangular_lattice(a: float, n: int, origin: complex = 0.0) -> np.ndarray:
@@ -279,7 +281,7 @@ def test_window_excludes_start_up_and_counts_multi_particle_events() -> None:
 def test_beverloo_fit_recovers_known_constants() -> None:
     C, k = 0.58, 1.4
     D = np.array([4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 16.0])
-    W = beverloo(D, C, k, rho=0.9)
+    W = beverloo_law(D, C, k, rho=0.9)
     exact = fit_beverloo(D, W, rho=0.9)
     assert exact.C == pytest.approx(C, rel=1e-6) and exact.k == pytest.approx(k, rel=1e-6)
     rng = np.random.default_rng(12)
@@ -289,8 +291,43 @@ def test_beverloo_fit_recovers_known_constants() -> None:
     assert noisy.C_err < 0.1 * C and noisy.k_err < 0.3
 
 
+def test_beverloo_errors_are_scaled_by_root_chi2_where_the_law_misses_the_errors() -> None:
+    D = np.array([4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 16.0])
+    W = beverloo_law(D, 0.58, 1.4, rho=0.9) + np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
+    for fit in (fit_beverloo, fit_beverloo_free):
+        honest = fit(D, W, np.full(D.size, 2.0), rho=0.9)  # errors wider than the misses
+        assert honest.chi2_per_dof < 1 and honest.error_scale == 1.0
+        tight = fit(D, W, np.full(D.size, 0.2), rho=0.9)  # ten times too small
+        assert tight.chi2_per_dof > 1
+        assert tight.error_scale == pytest.approx(np.sqrt(tight.chi2_per_dof))
+        # equal weights scaled by the misses: the errors of a fit to the scatter alone
+        unweighted = fit(D, W, rho=0.9)
+        assert tight.C_err == pytest.approx(unweighted.C_err, rel=1e-4)
+        assert tight.k_err == pytest.approx(unweighted.k_err, rel=1e-4)
+        assert tight.C == pytest.approx(honest.C) and tight.k == pytest.approx(honest.k)
+    unweighted = fit_beverloo(D, W, rho=0.9)
+    assert unweighted.chi2_per_dof is None and unweighted.error_scale == 1.0
+    assert "chi2_per_dof" not in unweighted.to_dict() and "beta" not in unweighted.to_dict()
+    assert set(fit_beverloo_free(D, W, np.full(D.size, 0.2), rho=0.9).to_dict()) == {
+        "C",
+        "k",
+        "beta",
+        "C_err",
+        "k_err",
+        "beta_err",
+        "chi2_per_dof",
+        "error_scale",
+    }
+
+
+def test_one_run_gives_c_at_the_usual_k() -> None:
+    rate = float(beverloo_law(8.0, 0.6, K, RHO, g=10.0))
+    assert coefficient(rate, 8.0, RHO, 10.0) == pytest.approx(0.6)
+    assert coefficient(rate, K, RHO, 10.0) is None  # no wider than k d: no C
+
+
 def test_beverloo_vanishes_below_k_d() -> None:
-    W = beverloo([1.0, 1.5, 2.5], C=0.6, k=1.5, rho=1.0, g=10.0)
+    W = beverloo_law([1.0, 1.5, 2.5], C=0.6, k=1.5, rho=1.0, g=10.0)
     assert W[0] == 0.0 and W[1] == 0.0
     assert W[2] == pytest.approx(0.6 * np.sqrt(10.0))
 

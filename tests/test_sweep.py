@@ -21,11 +21,11 @@ pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
 import granflow  # noqa: E402
-from granflow.analysis.discharge import beverloo  # noqa: E402
+from granflow.analysis.beverloo import RHO, beverloo_law  # noqa: E402
 from granflow.cli import main  # noqa: E402
 from granflow.plotting.study import write_plots  # noqa: E402
 from granflow.study import load_spec, local_client, plan, run_key  # noqa: E402
-from granflow.study.beverloo import RHO, beverloo_fits  # noqa: E402
+from granflow.study.beverloo import beverloo_fits  # noqa: E402
 from granflow.study.table import read_table  # noqa: E402
 
 SUMMARY_KEYS = ("particles_remaining", "particles_discharged", "max_overlap_ratio", "steps")
@@ -194,7 +194,7 @@ def test_import_granflow_does_not_import_dask() -> None:
 def test_beverloo_fits_recover_the_law() -> None:
     rng = np.random.default_rng(0)
     rows = [
-        {"hopper.outlet": D, "discharge_rate": float(beverloo(D, 0.6, 1.4, RHO) + rng.normal())}
+        {"hopper.outlet": D, "discharge_rate": float(beverloo_law(D, 0.6, 1.4, RHO) + rng.normal())}
         for D in np.arange(5.0, 13.0)
         for _ in range(3)
     ]

@@ -27,14 +27,8 @@ _WHERE = {
         "coarse_grained_density",
         "probe_density",
     ],
-    "discharge": [
-        "BeverlooFit",
-        "RateFit",
-        "beverloo",
-        "cumulative_outflow",
-        "discharge_rate",
-        "fit_beverloo",
-    ],
+    "beverloo": ["BeverlooFit", "beverloo_law", "fit_beverloo", "fit_beverloo_free"],
+    "discharge": ["RateFit", "cumulative_outflow", "discharge_rate"],
     "spectrum": [
         "Band",
         "SlopeFit",

@@ -1,11 +1,11 @@
-"""Outflow of a hopper: cumulative discharge, the steady rate, and the 2D Beverloo law."""
+"""Outflow of a hopper: cumulative discharge, the steady rate and how the flow ended (the
+2D Beverloo law is ``beverloo``)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import curve_fit
 
 
 def cumulative_outflow(
@@ -101,125 +101,6 @@ def discharge_rate(
         n_discharged=float(n_edges[-1] - n_edges[0]),
         fano=float(diffusion / slope) if slope > 0 else float("nan"),
     )
-
-
-# -- the 2D Beverloo law ----------------------------------------------------------------------
-def beverloo(
-    outlet: np.ndarray,
-    C: float,
-    k: float,
-    rho: float = 1.0,
-    g: float = 10.0,
-    d: float = 1.0,
-) -> np.ndarray:
-    """2D Beverloo law W = C rho sqrt(g) (D - k d)^(3/2), zero where D <= k d.
-
-    With rho in particles per d0^2, W is in particles per second (paper units: d0 = 1, g = 10).
-    """
-    D = np.asarray(outlet, float)
-    return C * rho * np.sqrt(g) * np.clip(D - k * d, 0.0, None) ** 1.5
-
-
-@dataclass(frozen=True)
-class BeverlooFit:
-    """Fitted Beverloo constants with their standard errors and covariance."""
-
-    C: float
-    k: float
-    C_err: float
-    k_err: float
-    covariance: np.ndarray
-
-    def __str__(self) -> str:
-        return f"C = {self.C:.4g} +/- {self.C_err:.2g}, k = {self.k:.4g} +/- {self.k_err:.2g}"
-
-
-def fit_beverloo(
-    outlet: np.ndarray,
-    rate: np.ndarray,
-    rate_err: np.ndarray | None = None,
-    rho: float = 1.0,
-    g: float = 10.0,
-    d: float = 1.0,
-) -> BeverlooFit:
-    """Fit C and k of the 2D Beverloo law to (D, W) pairs (weighted by ``rate_err`` if given).
-
-    Starts from the straight line W^(2/3) = (C rho sqrt g)^(2/3) (D - k d), then least squares.
-    On rates the law itself gives, the fit returns its constants:
-
-    >>> D = np.array([4.0, 6.0, 8.0, 10.0])
-    >>> fit = fit_beverloo(D, beverloo(D, C=0.6, k=1.5))
-    >>> round(fit.C, 6), round(fit.k, 6)
-    (0.6, 1.5)
-    """
-    D = np.asarray(outlet, float).ravel()
-    W = np.asarray(rate, float).ravel()
-    if D.size < 3 or D.size != W.size:
-        raise ValueError("need at least three (D, W) pairs of equal length")
-    a, b = np.polyfit(D, np.clip(W, 0.0, None) ** (2.0 / 3.0), 1)
-    if not a > 0:
-        raise ValueError("the rate does not grow with the outlet width")
-    p0 = (a**1.5 / (rho * np.sqrt(g)), -b / (a * d))
-    sigma = None if rate_err is None else np.asarray(rate_err, float).ravel()
-
-    def model(x: np.ndarray, C: float, k: float) -> np.ndarray:
-        return beverloo(x, C, k, rho, g, d)
-
-    popt, pcov = curve_fit(model, D, W, p0=p0, sigma=sigma, absolute_sigma=sigma is not None)
-    err = np.sqrt(np.diag(pcov))
-    return BeverlooFit(float(popt[0]), float(popt[1]), float(err[0]), float(err[1]), pcov)
-
-
-@dataclass(frozen=True)
-class BeverlooFreeFit:
-    """Beverloo constants with the exponent free: W = C rho sqrt(g) (D - k d)^beta."""
-
-    C: float
-    k: float
-    beta: float
-    C_err: float
-    k_err: float
-    beta_err: float
-    covariance: np.ndarray
-
-    def __str__(self) -> str:
-        return (
-            f"C = {self.C:.4g} +/- {self.C_err:.2g}, k = {self.k:.4g} +/- {self.k_err:.2g}, "
-            f"beta = {self.beta:.4g} +/- {self.beta_err:.2g}"
-        )
-
-
-def fit_beverloo_free(
-    outlet: np.ndarray,
-    rate: np.ndarray,
-    rate_err: np.ndarray | None = None,
-    rho: float = 1.0,
-    g: float = 10.0,
-    d: float = 1.0,
-) -> BeverlooFreeFit:
-    """Fit C, k and the exponent beta (3/2 in Beverloo's law) to (D, W) pairs, starting from
-    the fit with beta = 3/2; needs at least four pairs."""
-    D = np.asarray(outlet, float).ravel()
-    W = np.asarray(rate, float).ravel()
-    if D.size < 4:
-        raise ValueError("need at least four (D, W) pairs to fit the exponent too")
-    start = fit_beverloo(D, W, rate_err, rho, g, d)
-    sigma = None if rate_err is None else np.asarray(rate_err, float).ravel()
-
-    def model(x: np.ndarray, C: float, k: float, beta: float) -> np.ndarray:
-        return C * rho * np.sqrt(g) * np.clip(x - k * d, 1e-12, None) ** beta
-
-    popt, pcov = curve_fit(
-        model,
-        D,
-        W,
-        p0=(start.C, start.k, 1.5),
-        sigma=sigma,
-        absolute_sigma=sigma is not None,
-        bounds=([0.0, -np.inf, 0.1], [np.inf, D.min() / d - 1e-6, 10.0]),
-    )
-    err = np.sqrt(np.diag(pcov))
-    return BeverlooFreeFit(*(float(v) for v in popt), *(float(e) for e in err), pcov)
 
 
 FLOW_QUIET = 0.5  # s: a hopper that has let no particle out for this long is not flowing

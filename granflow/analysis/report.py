@@ -18,6 +18,7 @@ import numpy as np
 
 from ..record.jsonable import jsonable
 from ..record.model import Frame, RunInfo, Statistics
+from .beverloo import RHO, K, coefficient
 from .density import BOX, AxisColumn, WindowMean
 from .discharge import discharge_rate, flow_state
 from .spectrum import (
@@ -34,8 +35,6 @@ from .spectrum import (
 )
 from .stagnant import stagnant_ids
 from .waves import wave_speed, wave_split
-
-BEVERLOO_K = 1.5  # the usual k of (D - k d) in the 2D Beverloo law
 
 
 class Record(Protocol):
@@ -218,13 +217,11 @@ def analyze(record: Record) -> Analysis:
                 discharge_window_s=[fit.t_start, fit.t_end],
             )
             hopper = scene.get("hopper")
-            if hopper is not None and hopper["outlet"] > BEVERLOO_K:
-                g = float(scene["scene"].get("gravity", 10.0))
-                rho = 0.82 / (math.pi / 4)  # particles per d0^2 in a dense random packing
-                r["beverloo_C"] = fit.rate / (
-                    rho * math.sqrt(g) * (hopper["outlet"] - BEVERLOO_K) ** 1.5
-                )
-                r["beverloo_assumed"] = {"k": BEVERLOO_K, "rho_per_d0_squared": rho}
+            g = float(scene["scene"].get("gravity", 10.0))
+            C = None if hopper is None else coefficient(fit.rate, hopper["outlet"], RHO, g)
+            if C is not None:
+                r["beverloo_C"] = C
+                r["beverloo_assumed"] = {"k": K, "rho_per_d0_squared": RHO}
     r["clogs"] = sum(1 for e in events if e["type"] == "clog_started")
     r["particles_remaining"] = (
         int(stats[-1].values["particles"]) if stats else (len(frames[-1].ids) if frames else 0)

@@ -12,10 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from ..analysis.beverloo import beverloo_law
 from ..ensemble import Estimate
 from ..errors import GranflowError, SceneError
 from ..io import atomic_write
-from ..study.beverloo import groups, law, ok_rows
+from ..study.beverloo import groups, ok_rows
 from .base import pyplot
 
 SKIP = {"seed", "steps", "simulated_time", "task_time_s"}
@@ -94,6 +95,12 @@ def _figure(rows: list[dict[str, Any]], column: str, columns: list[str], path: P
     return path
 
 
+def _law(D: np.ndarray, fit: dict[str, float], entry: dict[str, Any]) -> np.ndarray:
+    """A fit of ``beverloo.json`` at outlets D: exponent 3/2, or the fitted one."""
+    rho, g = entry["rho_per_d0_squared"], entry["g"]
+    return beverloo_law(D, fit["C"], fit["k"], rho, g, beta=fit.get("beta", 1.5))
+
+
 def _beverloo_figure(fits: list[dict], path: Path) -> Path:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
@@ -111,10 +118,10 @@ def _beverloo_figure(fits: list[dict], path: Path) -> Path:
             )
             if "chi2_per_dof" in fixed:
                 label += f", χ²/dof = {fixed['chi2_per_dof']:.1f}"
-            ax.plot(grid, law(grid, fixed, entry["g"]), "-", color=colour, label=label)
+            ax.plot(grid, _law(grid, fixed, entry), "-", color=colour, label=label)
         if "beta" in free:
             label = f"exponent free: {free['beta']:.2f} ± {free['beta_err']:.2f}"
-            ax.plot(grid, law(grid, free, entry["g"]), "--", color=colour, label=label)
+            ax.plot(grid, _law(grid, free, entry), "--", color=colour, label=label)
     ax.set_xlabel("outlet D (d0)")
     ax.set_ylabel("discharge rate W (particles/s)")
     ax.set_title("2D Beverloo: W = C ρ √g (D − k d)$^{3/2}$", fontsize=9)

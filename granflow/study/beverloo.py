@@ -1,24 +1,23 @@
-"""The 2D Beverloo law fitted to a study's outlet grid: per group of the other grid keys,
-the seed means of the discharge rate per outlet, the fit with the exponent fixed at 3/2 and
-with it free, and how well each fits given the seed errors (``beverloo.json``)."""
+"""A study's outlet grid fitted to the 2D Beverloo law (``granflow.analysis.beverloo``): per
+group of the other grid keys, the seed means of the discharge rate per outlet, the fit with
+the exponent fixed at 3/2 and with it free, and how well each fits given the seed errors
+(``beverloo.json``)."""
 
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..analysis.discharge import fit_beverloo, fit_beverloo_free
+from ..analysis.beverloo import RHO, fit_beverloo, fit_beverloo_free
 from ..ensemble import Estimate
 from ..errors import SceneError
 from ..io import write_json
 from .table import read_table
 
 OUTLET, RATE = "hopper.outlet", "discharge_rate"
-RHO = 0.82 / (math.pi / 4)  # particles per d0^2 of a dense random packing, as in analyze
 
 
 def groups(rows: list[dict[str, Any]], others: list[str]) -> dict[str, list[dict[str, Any]]]:
@@ -52,23 +51,11 @@ def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> li
         }
         for name, fit in (("fixed", fit_beverloo), ("free", fit_beverloo_free)):
             try:
-                result = fit(D, W, sigma, rho=RHO, g=g)
+                entry[name] = fit(D, W, sigma, rho=RHO, g=g).to_dict()
             except (ValueError, RuntimeError) as exc:
                 entry[name] = {"error": str(exc)}
-                continue
-            entry[name] = {k: v for k, v in vars(result).items() if k != "covariance"}
-            if sigma is not None:  # how well the law fits the means, given their errors
-                model = law(D, entry[name], g)
-                dof = max(len(D) - len(result.covariance), 1)
-                entry[name]["chi2_per_dof"] = float((((W - model) / sigma) ** 2).sum() / dof)
         fits.append(entry)
     return fits
-
-
-def law(D: np.ndarray, fit: dict[str, float], g: float) -> np.ndarray:
-    """The fitted law at outlets D: exponent 3/2, or the fitted one."""
-    shifted = np.clip(np.asarray(D, float) - fit["k"], 0.0, None) ** fit.get("beta", 1.5)
-    return fit["C"] * RHO * math.sqrt(g) * shifted
 
 
 def ok_rows(folder: Path, field: str = "study") -> tuple[list[dict[str, Any]], dict[str, Any]]:
