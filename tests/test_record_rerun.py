@@ -183,6 +183,15 @@ def test_converter_on_a_synthetic_record(tmp_path: Path) -> None:
             for k in range(3):
                 yield Statistics(10 * k, 0.01 * k, {"particles": 5.0, "kinetic_energy": k})
 
+        def measurement_topics(self) -> list[str]:
+            return []
+
+        def measurements(self, topic: str) -> list[dict[str, Any]]:
+            return []
+
+        def wall_segments(self) -> Iterator[tuple[int, np.ndarray]]:
+            yield 0, self.info.segments
+
     out = convert_record(StandIn(), tmp_path / "s.rrd", color_by="density")
     points = read_rrd_points(out)
     assert sorted(points) == [0, 10, 20, 30]

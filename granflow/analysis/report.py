@@ -1,7 +1,7 @@
 """``granflow analyze``: the paper's measurements from a run record alone.
 
-A record is anything with ``info`` (RunInfo), ``frames()``, ``events()``, ``statistics()``
-and ``measurements(topic)``: an MCAP file read back, or a ``MemoryRecord`` of a live run.
+A record is a ``granflow.record.model.Record``: an MCAP file read back, or a
+``MemoryRecord`` of a live run.
 The paper's density needs every step of a 100-step window; a run with the ``density``
 observer publishes exactly that, and without it the density is computed from the recorded
 frames, which samples each window more coarsely (said in the result).
@@ -12,12 +12,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from ..record.jsonable import jsonable
-from ..record.model import Frame, RunInfo, Statistics
+from ..record.model import Frame, Record, Statistics
 from .beverloo import RHO, K, coefficient
 from .density import BOX, AxisColumn, WindowMean
 from .discharge import discharge_rate, flow_state
@@ -35,15 +35,6 @@ from .spectrum import (
 )
 from .stagnant import stagnant_ids
 from .waves import wave_speed, wave_split
-
-
-class Record(Protocol):
-    info: RunInfo
-
-    def frames(self) -> Any: ...
-    def events(self) -> Any: ...
-    def statistics(self) -> Any: ...
-    def measurements(self, topic: str) -> list[dict[str, Any]]: ...
 
 
 @dataclass

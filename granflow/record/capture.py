@@ -49,6 +49,12 @@ def line_walls_of(simulation: Any) -> np.ndarray:
     return np.concatenate(parts) if parts else np.empty((0, 2), np.complex128)
 
 
+def line_walls_key(simulation: Any) -> tuple[tuple[str, int], ...]:
+    """Which line walls a simulation has now (their tags and the identity of their arrays):
+    it changes exactly when a set of line walls comes or goes."""
+    return tuple((tag, id(parts[0])) for tag, parts in simulation.line_walls.items())
+
+
 def run_info_of(simulation: Any, run_id: str | None = None) -> RunInfo:
     """The run info of a running simulation (walls and line walls as they are now);
     ``run_id`` defaults to the scene's name and a fresh random suffix."""

@@ -1,5 +1,5 @@
-"""Turn a run record (an MCAP file's reader, or any object with the same interface) into a
-Rerun ``.rrd``; read positions back out of one."""
+"""Turn a run record (``model.Record``: an MCAP file read back, or a record kept in memory)
+into a Rerun ``.rrd``; read positions back out of one."""
 
 from __future__ import annotations
 
@@ -7,9 +7,7 @@ import contextlib
 import itertools
 import os
 import tempfile
-from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Protocol
 
 import numpy as np
 import pyarrow as pa
@@ -17,25 +15,10 @@ import pyarrow.compute as pc
 
 from ..io import move_into_place
 from . import rerun_log as rl
-from .model import Frame, RunInfo, Statistics
+from .model import Record
 
 _ROW_ID = "rerun.controls.RowId"
 _POSITIONS = "Points2D:positions"
-
-
-class Record(Protocol):
-    """What ``convert_record`` reads: the run's info, frames, events and statistics (and,
-    where the record has them, ``wall_segments()``: (step, (S, 2) complex) at each change of
-    the line walls, without which the line walls of ``info`` stand for the whole run; and
-    ``measurement_topics()`` with ``measurements(topic)``, what observers published)."""
-
-    info: RunInfo
-
-    def frames(self) -> Iterator[Frame]: ...
-
-    def events(self) -> Iterator[dict[str, Any]]: ...
-
-    def statistics(self) -> Iterator[Statistics]: ...
 
 
 def convert_record(
@@ -68,16 +51,14 @@ def convert_record(
         )
         rec = opened[0]
         rl.log_series_names(rec, names)
-        history = getattr(record, "wall_segments", None)
-        rl.log_run_info(rec, info, step, t, lines=not callable(history))
-        if callable(history):
-            dt = float(info.scene.get("scene", {}).get("dt", 0.0))
-            logged = False
-            for wall_step, segments in history():
-                if logged or len(segments):  # as live: no line walls, nothing logged
-                    rl.set_time(rec, wall_step, wall_step * dt)
-                    rl.log_line_walls(rec, segments)
-                    logged = True
+        rl.log_run_info(rec, info, step, t, lines=False)  # the line walls: their history
+        dt = float(info.scene.get("scene", {}).get("dt", 0.0))
+        logged = False
+        for wall_step, segments in record.wall_segments():
+            if logged or len(segments):  # as live: no line walls, nothing logged
+                rl.set_time(rec, wall_step, wall_step * dt)
+                rl.log_line_walls(rec, segments)
+                logged = True
         if first_frame is not None:
             for frame in itertools.chain([first_frame], frames):
                 rl.log_frame(rec, frame, style)
@@ -86,7 +67,7 @@ def convert_record(
                 rl.log_statistics(rec, row)
         for event in record.events():
             rl.log_event(rec, event)
-        for topic in getattr(record, "measurement_topics", list)():
+        for topic in record.measurement_topics():
             for doc in record.measurements(topic):
                 values = {k: v for k, v in doc.items() if k not in ("step", "t")}
                 rl.log_measurement(rec, int(doc["step"]), float(doc["t"]), topic, values)

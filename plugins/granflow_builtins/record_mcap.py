@@ -15,7 +15,7 @@ import numpy as np
 from granflow import Event, Observer, Simulation
 from granflow.errors import SceneError
 from granflow.params import Param, declare, file_path, integer, one_of, optional, text
-from granflow.record.capture import frame_of, run_metadata, statistics_of
+from granflow.record.capture import frame_of, line_walls_key, run_metadata, statistics_of
 from granflow.record.jsonable import flat_metadata, to_json
 from granflow.record.rates import OutflowRate
 from granflow.record.schema import (
@@ -29,11 +29,6 @@ from granflow.record.writer import RecordWriter
 from granflow.triggers import Or, Periodic, Trigger
 
 CHECKPOINT = "checkpoint"
-
-
-def _signature(sim: Simulation) -> tuple[tuple[str, int], ...]:
-    """Which line walls are present (tags and the identity of their arrays)."""
-    return tuple((tag, id(parts[0])) for tag, parts in sim.line_walls.items())
 
 
 def _periodic(every: int) -> Trigger | None:
@@ -167,7 +162,7 @@ class McapRecorder(Observer):
         }
         doc.update({k: v for k, v in event.data.items() if k not in doc})
         writer.write_event(doc)
-        if _signature(simulation) != self._segments_seen:
+        if line_walls_key(simulation) != self._segments_seen:
             self._write_segments(simulation)
 
     def on_publish(self, simulation: Simulation, topic: str, values: dict[str, Any]) -> None:
@@ -216,7 +211,7 @@ class McapRecorder(Observer):
         assert self.writer is not None
         segments = sim.line_walls
         self.writer.write_segments(sim.step, sim.time, segments)
-        self._segments_seen = _signature(sim)
+        self._segments_seen = line_walls_key(sim)
 
     def _write_checkpoint(self, sim: Simulation, emit: bool) -> None:
         writer = self.writer
