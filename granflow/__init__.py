@@ -1,7 +1,8 @@
 """granflow: two-dimensional granular flow by the discrete element method.
 
 The core knows no force law: force laws, wall models, integrators, sources/sinks and
-observers are plugins (see ``granflow.interfaces`` and ``granflow.hookspec``).
+observers are plugins (see ``granflow.interfaces`` and ``granflow.hookspec``); recorders are
+observers of the type ``granflow.Recorder``.
 """
 
 __version__ = "0.1.0"
@@ -22,6 +23,7 @@ from .interfaces import (  # noqa: E402
     WallSet,
 )
 from .plugins import PluginManager, default_manager  # noqa: E402
+from .record.recorder import LiveRecorder, Recorder  # noqa: E402
 from .scene import Scene  # noqa: E402
 from .simulation import Simulation  # noqa: E402
 from .triggers import After, And, At, Or, Periodic  # noqa: E402
@@ -50,11 +52,13 @@ __all__ = [
     "GranflowError",
     "InstabilityError",
     "Integrator",
+    "LiveRecorder",
     "Observer",
     "Or",
     "Periodic",
     "PluginError",
     "PluginManager",
+    "Recorder",
     "Scene",
     "SceneError",
     "Segment",

@@ -6,7 +6,6 @@ Exit codes: 0 success, 2 bad input (nothing written), 3 unstable run.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import inspect
 import io
 import sys
@@ -14,24 +13,21 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
-from . import __version__, checkpoint
+from . import __version__, driver
 from .errors import GranflowError, SceneError
 from .extras import require
 from .inputs import existing_file
-from .io import write_json
-from .lock import folder_lock
 from .outputs import (
     check_new_file,
     check_writable_folder,
     default_folder,
     output_path,
-    remove,
-    stale_run_files,
 )
 from .params import describe_all, parameters_of
 from .plugins import KINDS, PluginManager, default_manager
 from .progress import PlacementProgress, Progress
-from .scene import Scene, apply_override, builtin_scene_names, parse_override, remove_key
+from .record.recorder import LiveRecorder
+from .scene import Scene, builtin_scene_names
 from .simulation import Simulation
 
 if TYPE_CHECKING:
@@ -224,124 +220,54 @@ def _load(args: argparse.Namespace, name: str) -> Scene:
     return Scene.load(name, overrides, args.unset)
 
 
-def _with_recorders(scene: Scene) -> Scene:
-    """The scene with an observer table (defaults) for every recorder that the plugins
-    provide and that can be imported, where the scene has none."""
-    manager = default_manager()
-    recorders = manager.registry("recorder").loadable()
-    _warn_broken(manager)
-    absent = [name for name in recorders if name not in scene.table("observers")]
-    return scene.with_overrides(**{f"observers.{name}": {} for name in absent}) if absent else scene
-
-
-def _resumed(args: argparse.Namespace) -> tuple[Simulation, Path, int]:
-    """A simulation continuing the record ``args.resume`` from its newest intact
-    checkpoint (a warning says what a damaged record lost), its output folder and steps.
-    What the command line gives besides may change the observers and the steps only."""
-    from .record.reader import read_record
-
-    record_path = existing_file(args.resume, "--resume")
-    if args.out is None:  # beside the record's folder: runs/fig1 -> runs/fig1-resumed
-        args.out = record_path.parent.with_name(record_path.parent.name + "-resumed")
-    if args.out.resolve() == record_path.parent.resolve():
-        raise SceneError("--out", str(args.out), "is the folder of the record being resumed")
-    try:
-        record = read_record(record_path)
-        blob = record.last_checkpoint()
-    except (ValueError, LookupError) as exc:
-        raise SceneError("--resume", str(record_path), str(exc)) from None
-    recorded = Scene(record.info.scene)
-    if args.scene is not None and args.scene != recorded.name:
-        raise SceneError(
-            args.scene, str(record_path), f"the record is a run of scene {recorded.name!r}"
-        )
+def _refuse_physics(args: argparse.Namespace) -> None:
+    """A resumed run keeps the physics of its record: no --dt, no --seed."""
     for flag in ("dt", "seed"):
         if getattr(args, flag) is not None:
             raise SceneError("--resume", f"--{flag}", "cannot change the physics of a recorded run")
-    if args.steps is not None and args.steps <= 0:
-        raise SceneError("--steps", args.steps, "must be >= 1")
-    scene = None
-    if args.overrides or args.unset or args.steps is not None:
-        data = recorded.data
-        for assignment in args.overrides:
-            apply_override(data, *parse_override(assignment))
-        for key in args.unset:
-            remove_key(data, key)
-        if args.steps is not None:  # the resumed run's scene ends where it will end
-            data["scene"]["steps"] = checkpoint.read(blob)[0]["run"]["step"] + args.steps
-        scene = Scene(data)
-    sim = Simulation.from_checkpoint(blob, output_dir=args.out, scene=scene)
-    if record.recovery.damaged:
-        warnings.warn(
-            f"{record_path} is {record.recovery.describe()}; resuming from step {sim.step}, "
-            "the newest intact checkpoint",
-            stacklevel=2,
+
+
+def _launch(args: argparse.Namespace) -> driver.Launch:
+    """The run the command line asks for: a scene's, or a record's continued."""
+    if args.resume is not None:
+        _refuse_physics(args)
+        return driver.resumed(
+            args.resume, args.out, args.overrides, args.unset, args.steps, args.scene
         )
-    steps = args.steps if args.steps is not None else sim.scene.steps - sim.step
-    if steps <= 0:
-        raise SceneError(
-            "--steps", steps, f"the record is already at step {sim.step}; give --steps"
-        )
-    for observer in sim.observers:
-        if hasattr(observer, "parent_run_id"):
-            observer.parent_run_id = record.info.run_id
-    return sim, args.out, steps
+    scene = _load(args, args.scene or "fig1")
+    out = args.out if args.out is not None else default_folder("runs", scene.name, "scene.name")
+    placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
+    return driver.fresh(scene, out, record=not args.no_record, placing=placing)
 
 
 def _run(args: argparse.Namespace) -> int:
-    with contextlib.ExitStack() as held:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            if args.resume is not None:
-                sim, out, steps = _resumed(args)
-            else:
-                scene = _load(args, args.scene or "fig1")
-                if not args.no_record:
-                    scene = _with_recorders(scene)
-                out = (
-                    args.out
-                    if args.out is not None
-                    else default_folder("runs", scene.name, "scene.name")
-                )
-                placing = PlacementProgress() if not args.quiet and sys.stderr.isatty() else None
-                sim = Simulation(scene, output_dir=out, placing=placing)
-                steps = scene.steps
-            # The folder is ours for the whole run, before anything in it is looked at or
-            # removed: another run writing there is refused, and keeps its files.
-            held.enter_context(folder_lock(out))
-            stale = stale_run_files(out, args.force)
-            sim.check_preflight()
-        for warning in caught:
-            print(f"granflow: warning: {warning.message}", file=sys.stderr)
-        live = _live_viewer(sim, args.view) if args.view else None
-        remove(stale)  # the new run is about to start: nothing of the old one stays beside it
-        if not args.quiet and sys.stderr.isatty():
-            sim.observers.append(Progress(steps))
-        sim.start()
-        sim.run(steps)
-        summary = sim.finish()
-        write_json(out / "summary.json", summary)
+    with driver.prepared(lambda: _launch(args), force=args.force) as run:
+        for message in run.warnings:
+            print(f"granflow: warning: {message}", file=sys.stderr)
+        live = _live_viewer(run, args.view) if args.view else None
+        watching = [Progress(run.steps)] if not args.quiet and sys.stderr.isatty() else []
+        summary = run.go(observers=watching)
     print(
-        f"{sim.scene.name}: {summary['steps']} steps, {summary['particles_remaining']} "
-        f"particles left, {summary['particles_discharged']} discharged, "
-        f"{summary['wall_time_s']:.1f} s ({summary['particle_steps_per_s']:.3g} "
-        f"particle-steps/s) -> {out / 'summary.json'}"
+        f"{run.simulation.scene.name}: {summary['steps']} steps, "
+        f"{summary['particles_remaining']} particles left, {summary['particles_discharged']} "
+        f"discharged, {summary['wall_time_s']:.1f} s ({summary['particle_steps_per_s']:.3g} "
+        f"particle-steps/s) -> {run.folder / driver.SUMMARY}"
     )
     if live is not None and live.web_url:
         print(f"the viewer stays at {live.web_url} (stop it with: kill {live.process.pid})")
     return 0
 
 
-def _live_viewer(sim: Simulation, mode: str) -> Viewer:
-    """Start a viewer and point the run's Rerun recorder at it."""
+def _live_viewer(run: driver.Run, mode: str) -> Viewer:
+    """Start a viewer and point the run's live recorders at it."""
     from .record import viewer
 
-    recorders = [o for o in sim.observers if hasattr(o, "stream_to")]
+    recorders = run.recorders(LiveRecorder)
     if not recorders:
         raise SceneError("--view", mode, "needs the Rerun recording (leave out --no-record)")
     live = viewer.start(viewer.default_mode() if mode == "auto" else mode)
     for recorder in recorders:
-        recorder.stream_to = live.grpc_url
+        recorder.stream(live.grpc_url)
     if live.web_url:
         print(f"watch the run at {live.web_url}", flush=True)
     return live

@@ -78,7 +78,8 @@ def granflow_observers() -> dict[str, type[Observer]]:
 
 @hookspec
 def granflow_recorders() -> dict[str, type[Observer]]:
-    """Observers that ``granflow run`` adds to a scene unless ``--no-record``.
+    """Observers that ``granflow run`` adds to a scene unless ``--no-record``: subclasses of
+    ``granflow.Recorder`` (a ``granflow.LiveRecorder`` if ``--view`` may stream it).
 
     Each is also provided by ``granflow_observers`` under the same name. Read by ``granflow
     run`` before it builds the scene; a recorder whose class cannot be imported is left out

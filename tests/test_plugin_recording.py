@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 import granflow
-from granflow.cli import _with_recorders
+from granflow.driver import with_recorders
 from granflow.errors import PluginError
 from granflow.plugins import PluginManager
 
@@ -45,7 +45,7 @@ def test_the_recorders_come_from_their_own_entry_point() -> None:
     assert {"builtins", "builtins_record"} <= names
     assert set(manager.registry("recorder")) == {"mcap", "rerun"}
     assert {"mcap", "rerun"} <= set(manager.registry("observer"))
-    scene = _with_recorders(granflow.load_scene("two_discs"))
+    scene = with_recorders(granflow.load_scene("two_discs"))
     assert {"mcap", "rerun"} <= set(scene.table("observers"))
 
 

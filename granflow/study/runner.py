@@ -1,5 +1,6 @@
 """One run of a study, as a worker does it: from plain data to files in ``runs/KEY/``.
 
+The run itself is the run driver's (``granflow.driver``), as for ``granflow run``:
 ``summary.json`` (or ``error.json`` for a run that failed) is written atomically once the
 run is over, so its presence means the run is done; ``analysis.json`` follows when asked.
 A run that raises becomes ``error.json`` with its one-line message, never a crash.
@@ -13,10 +14,11 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+from ..driver import SUMMARY
 from ..io import write_json
 from ..lock import folder_lock
 
-SUMMARY, ERROR, ANALYSIS = "summary.json", "error.json", "analysis.json"
+ERROR, ANALYSIS = "error.json", "analysis.json"
 ARRAYS = "analysis.npz"
 
 
@@ -38,22 +40,26 @@ def one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ")
 
 
-def _simulate(task: dict[str, Any], folder: Path) -> dict[str, Any]:
+def _simulate(task: dict[str, Any], folder: Path, t0: float) -> None:
+    """Run ``task`` into ``folder`` (held), its summary with the particles left at its
+    ``remaining_at`` steps, every warning of the run (each once) and the task's time."""
+    from .. import driver
     from ..scene import Scene
-    from ..simulation import Simulation
 
-    with warnings.catch_warnings(record=True) as caught:
+    def launch() -> driver.Launch:
+        return driver.fresh(Scene(task["scene"]), folder, steps=task["steps"])
+
+    with warnings.catch_warnings(record=True) as caught:  # what the run warns of as it goes
         warnings.simplefilter("always")
-        sim = Simulation(Scene(task["scene"]), output_dir=folder)
-        sim.start()
-        remaining = {}
-        for step in task["remaining_at"]:
-            sim.run(step - sim.step)
-            remaining[f"particles_remaining_at_{step}"] = sim.state.n_alive
-        sim.run(task["steps"] - sim.step)
-        summary = sim.finish()
-    notes = "; ".join(dict.fromkeys(str(w.message) for w in caught))
-    return {**summary, **remaining, **({"warnings": notes} if notes else {})}
+        with driver.prepared(launch, force=True, lock=False) as run:
+            run.go(count_at=task["remaining_at"], extra=lambda: _notes(run.warnings, caught, t0))
+
+
+def _notes(before: list[str], during: list[Any], t0: float) -> dict[str, Any]:
+    """What a study's ``summary.json`` adds: the run's warnings, before it started and as
+    it went, each once, and the task's time so far."""
+    said = "; ".join(dict.fromkeys([*before, *(str(w.message) for w in during)]))
+    return {**({"warnings": said} if said else {}), "task_time_s": time.perf_counter() - t0}
 
 
 def _analyze(folder: Path) -> None:
@@ -85,13 +91,10 @@ def _complete(task: dict[str, Any], folder: Path) -> dict[str, Any]:
     t0 = time.perf_counter()
     if not (folder / SUMMARY).is_file() and not (folder / ERROR).is_file():
         try:
-            summary = _simulate(task, folder)
+            _simulate(task, folder, t0)
         except Exception as exc:  # noqa: BLE001 - every failure of a run becomes a row
             error = {"error": one_line(exc), "task_time_s": time.perf_counter() - t0}
             write_json(folder / ERROR, error)
-        else:
-            summary["task_time_s"] = time.perf_counter() - t0
-            write_json(folder / SUMMARY, summary)
     if task["analyze"] and (folder / SUMMARY).is_file() and not (folder / ANALYSIS).is_file():
         try:
             _analyze(folder)

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from granflow import Event, Observer, Simulation
+from granflow import Event, Recorder, Simulation
 from granflow.errors import SceneError
 from granflow.params import Param, declare, file_path, integer, one_of, optional, text
 from granflow.record.capture import frame_of, line_walls_key, run_metadata, statistics_of
@@ -43,7 +43,7 @@ def _close_unfinished(writer: RecordWriter) -> None:
         writer.close({"finished": "false"})
 
 
-class McapRecorder(Observer):
+class McapRecorder(Recorder):
     """Records the run to ``output_dir / file`` (or to ``path``) as MCAP with zstd chunks.
 
     Particle frames every ``frames_every`` steps, statistics every ``stats_every`` steps and
@@ -96,7 +96,11 @@ class McapRecorder(Observer):
         self._outflow = OutflowRate()  # the same rate the live Rerun recording logs
         self._checkpointing = False
 
-    # -- the observer's hooks -----------------------------------------------------------------
+    # -- the recorder's and the observer's hooks ---------------------------------------------
+    def continues(self, parent_run_id: str) -> None:
+        """Record ``parent_run_id`` as the run this one continues (``granflow.run`` metadata)."""
+        self.parent_run_id = parent_run_id
+
     def start(self, simulation: Simulation) -> None:
         """Open the file; write the walls, the scene and the run's identity."""
         path = self.target(simulation)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from granflow import Observer, Simulation
+from granflow import LiveRecorder, Simulation
 from granflow.events import Event
 from granflow.params import Param, declare, integer, one_of, optional, positive_real, text
 from granflow.record import rerun_log as rl
@@ -27,7 +27,7 @@ def _close_unfinished(rec: Any, rrd: RrdFile) -> None:
         rl.close_rrd(rec, rrd)
 
 
-class RerunRecorder(Observer):
+class RerunRecorder(LiveRecorder):
     """Logs a frame and the statistics every ``every`` steps and at the end, and every
     event, to ``file`` in the run's output folder (nothing is written without one).
 
@@ -73,6 +73,10 @@ class RerunRecorder(Observer):
         self._finalizer: weakref.finalize | None = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
+
+    def stream(self, url: str) -> None:
+        """Stream to the viewer at ``url`` (its gRPC URL) as well as writing the file."""
+        self.stream_to = url
 
     def start(self, simulation: Simulation) -> None:
         if simulation.output_dir is None:
