@@ -183,7 +183,7 @@ def prepared(build: Callable[[], Launch], force: bool = False, lock: bool = True
     """The run ``build`` makes, its folder held (``lock``; False where the caller holds it
     already) while the block runs. An earlier run's files in the folder are refused unless
     ``force`` (then ``go`` removes them); the pre-flight check refuses what it must. Nothing
-    is written before the block, and a refused run leaves nothing behind."""
+    but the lock is written before the block, and a refused run leaves nothing behind."""
     with contextlib.ExitStack() as held:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
