@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from granflow import Event, Observer, Simulation
+from granflow import Event, Recorder, Simulation
 from granflow.errors import SceneError
 from granflow.params import Param, declare, file_path, integer, one_of, optional, text
-from granflow.record.capture import frame_of, run_metadata, statistics_of
+from granflow.record.capture import frame_of, line_walls_key, run_metadata, statistics_of
 from granflow.record.jsonable import flat_metadata, to_json
 from granflow.record.rates import OutflowRate
 from granflow.record.schema import (
@@ -31,11 +31,6 @@ from granflow.triggers import Or, Periodic, Trigger
 CHECKPOINT = "checkpoint"
 
 
-def _signature(sim: Simulation) -> tuple[tuple[str, int], ...]:
-    """Which line walls are present (tags and the identity of their arrays)."""
-    return tuple((tag, id(parts[0])) for tag, parts in sim.line_walls.items())
-
-
 def _periodic(every: int) -> Trigger | None:
     return Periodic(int(every)) if every else None
 
@@ -48,7 +43,7 @@ def _close_unfinished(writer: RecordWriter) -> None:
         writer.close({"finished": "false"})
 
 
-class McapRecorder(Observer):
+class McapRecorder(Recorder):
     """Records the run to ``output_dir / file`` (or to ``path``) as MCAP with zstd chunks.
 
     Particle frames every ``frames_every`` steps, statistics every ``stats_every`` steps and
@@ -101,7 +96,11 @@ class McapRecorder(Observer):
         self._outflow = OutflowRate()  # the same rate the live Rerun recording logs
         self._checkpointing = False
 
-    # -- the observer's hooks -----------------------------------------------------------------
+    # -- the recorder's and the observer's hooks ---------------------------------------------
+    def continues(self, parent_run_id: str) -> None:
+        """Record ``parent_run_id`` as the run this one continues (``granflow.run`` metadata)."""
+        self.parent_run_id = parent_run_id
+
     def start(self, simulation: Simulation) -> None:
         """Open the file; write the walls, the scene and the run's identity."""
         path = self.target(simulation)
@@ -167,7 +166,7 @@ class McapRecorder(Observer):
         }
         doc.update({k: v for k, v in event.data.items() if k not in doc})
         writer.write_event(doc)
-        if _signature(simulation) != self._segments_seen:
+        if line_walls_key(simulation) != self._segments_seen:
             self._write_segments(simulation)
 
     def on_publish(self, simulation: Simulation, topic: str, values: dict[str, Any]) -> None:
@@ -216,7 +215,7 @@ class McapRecorder(Observer):
         assert self.writer is not None
         segments = sim.line_walls
         self.writer.write_segments(sim.step, sim.time, segments)
-        self._segments_seen = _signature(sim)
+        self._segments_seen = line_walls_key(sim)
 
     def _write_checkpoint(self, sim: Simulation, emit: bool) -> None:
         writer = self.writer
