@@ -128,7 +128,7 @@ def place_random(
     box: tuple[float, float, float, float],
     inside: Callable[[np.ndarray], np.ndarray] | None = None,
     existing: tuple[np.ndarray, np.ndarray] | None = None,
-    max_rounds: int = 200,
+    max_rounds: int = 2000,
     require_all: bool = True,
     time_limit: float | None = None,
     progress: Callable[[int, int], None] | None = None,
@@ -147,9 +147,9 @@ def place_random(
     old_pos, old_d = existing if existing is not None else (placed, placed_d)
     dmax = max(float(remaining.max(initial=0.0)), float(old_d.max(initial=0.0)))
     old_tree = cKDTree(_xy(old_pos)) if len(old_pos) else None
+    if len(remaining) == 0:
+        return placed, placed_d
     for _ in range(max_rounds):
-        if len(remaining) == 0:
-            return placed, placed_d
         batch = max(4 * len(remaining), 1024)  # the last few still get many tries
         cand = rng.uniform(x0, x1, batch) + 1j * rng.uniform(y0, y1, batch)
         if inside is not None:
@@ -175,6 +175,8 @@ def place_random(
         remaining = np.concatenate((d[~ok], remaining[len(cand) :]))
         if progress is not None:
             progress(len(placed), len(diameters))
+        if len(remaining) == 0:
+            return placed, placed_d
         if time_limit is not None and time.perf_counter() - started > time_limit:
             if not require_all:
                 break
