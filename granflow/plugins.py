@@ -1,10 +1,12 @@
-"""The plugin manager: entry-point discovery, merged registries, typed construction."""
+"""The plugin manager: entry-point discovery, merged registries, typed construction, and
+the one table of the kinds of plugin (``KINDS``)."""
 
 from __future__ import annotations
 
 import inspect
 from collections.abc import Iterator, Mapping
 from contextlib import suppress
+from dataclasses import dataclass
 from functools import cache
 from importlib.metadata import EntryPoint, entry_points
 from typing import Any
@@ -17,14 +19,31 @@ from .params import parameters_of
 
 ENTRY_POINT_GROUP = "granflow"
 
-KINDS = {
-    "force_law": "granflow_force_laws",
-    "wall_model": "granflow_wall_models",
-    "integrator": "granflow_integrators",
-    "source": "granflow_sources",
-    "observer": "granflow_observers",
-    "recorder": "granflow_recorders",
+
+@dataclass(frozen=True)
+class Kind:
+    """A kind of plugin: the hook that provides its classes by name, and the scene section
+    that names them. A section holds one ``[section.NAME]`` table per plugin, or, with
+    ``key``, one ``[section]`` table whose ``key`` names the plugin and whose keys besides
+    the core's are its parameters; ``section`` None: scenes do not name this kind."""
+
+    hook: str
+    section: str | None = None
+    key: str | None = None
+
+
+# Every kind, in the order a scene's plugins are checked: a new kind is one entry here (with
+# its hook in ``granflow.hookspec``).
+KINDS: dict[str, Kind] = {
+    "force_law": Kind("granflow_force_laws", "forces"),
+    "wall_model": Kind("granflow_wall_models", "walls", key="model"),
+    "integrator": Kind("granflow_integrators", "integrator", key="name"),
+    "source": Kind("granflow_sources", "sources"),
+    "observer": Kind("granflow_observers", "observers"),
+    "recorder": Kind("granflow_recorders"),  # named in a scene as observers
 }
+# The scene sections of ``[section.NAME]`` plugin tables.
+PLUGIN_SECTIONS = tuple(k.section for k in KINDS.values() if k.section and k.key is None)
 
 
 class Registry(Mapping[str, type]):
@@ -118,7 +137,7 @@ class PluginManager:
 
     def registry(self, kind: str) -> Registry:
         """Every class of one kind ('force_law', ...) by name, over all plugins."""
-        hook = getattr(self.pm.hook, KINDS[kind])
+        hook = getattr(self.pm.hook, KINDS[kind].hook)
         merged: dict[str, type | str] = {}
         owners: dict[str, str] = {}
         for impl in reversed(hook.get_hookimpls()):

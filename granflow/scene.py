@@ -36,6 +36,7 @@ from .params import (
     table_of,
     text,
 )
+from .plugins import KINDS, PLUGIN_SECTIONS
 
 UNITS = {
     "paper": "lengths in d0, masses in the mass of a d0 particle, time in s (g = 10)",
@@ -151,8 +152,7 @@ CORE: dict[str, dict[str, Param]] = {
 MAX_SKIN = 10.0  # in d0
 FILLED = ("scene", "walls", "integrator", "neighbours", "stability")
 # Tables whose other keys are a plugin's parameters, checked by the plugin.
-OPEN = {"walls", "integrator"}
-PLUGIN_SECTIONS = ("forces", "sources", "observers")
+OPEN = {k.section for k in KINDS.values() if k.key is not None}
 
 
 def builtin_scene_names() -> list[str]:

@@ -10,7 +10,8 @@ import pytest
 
 import granflow
 from granflow.errors import PluginError
-from granflow.plugins import PluginManager
+from granflow.plugins import KINDS, PLUGIN_SECTIONS, PluginManager
+from granflow.study.plan import check_plugins
 
 STICTION = """
 import granflow
@@ -205,3 +206,26 @@ def test_a_second_plugin_of_the_same_name_is_refused_and_takes_nothing_from_the_
     with pytest.raises(PluginError, match="stiction") as twice:
         manager.registry("force_law")
     assert winner in str(twice.value) and refused not in str(twice.value)
+
+
+@pytest.mark.parametrize("kind", [kind for kind, spec in KINDS.items() if spec.section])
+def test_every_kind_a_scene_names_is_read_from_the_one_table(kind: str) -> None:
+    """The scene and a study's plan know a kind's section from ``KINDS`` alone: a table of
+    an unknown plugin of that kind is refused before any run, naming its field."""
+    spec = KINDS[kind]
+    if spec.key is None:
+        field, override = f"{spec.section}.nowhere", {f"{spec.section}.nowhere": {}}
+    else:
+        field, override = spec.section, {f"{spec.section}.{spec.key}": "nowhere"}
+    scene = granflow.load_scene("two_discs").with_overrides(**override)
+    with pytest.raises(granflow.SceneError) as err:
+        check_plugins(scene, PluginManager(), set())
+    assert err.value.field == field
+    assert err.value.reason.startswith(f"unknown {kind.replace('_', ' ')} (known: ")
+
+
+@pytest.mark.parametrize("section", PLUGIN_SECTIONS)
+def test_a_plugin_section_holds_tables(section: str) -> None:
+    with pytest.raises(granflow.SceneError) as err:
+        granflow.load_scene("two_discs", [f"{section}.x=1"])
+    assert err.value.field == f"{section}.x"

@@ -11,11 +11,9 @@ from typing import Any
 
 from .. import __version__
 from ..errors import SceneError
-from ..plugins import PluginManager, default_manager
-from ..scene import Scene, apply_override
+from ..plugins import KINDS, PluginManager, default_manager
+from ..scene import CORE, Scene, apply_override
 from .spec import Spec
-
-PLUGIN_SECTIONS = {"forces": "force_law", "sources": "source", "observers": "observer"}
 
 
 def canonical_json(value: Any) -> str:
@@ -81,19 +79,26 @@ def _named(field: str, overrides: list[tuple[str, str, Any]]) -> str:
     return field
 
 
+def plugin_tables(scene: Scene) -> list[tuple[str, str, dict[str, Any], str]]:
+    """(kind, name, parameters, field) of every plugin ``scene`` names, kind by kind
+    (``granflow.plugins.KINDS``), in the scene's order within a kind."""
+    tables = []
+    for kind, spec in KINDS.items():
+        if spec.section is None:
+            continue
+        table = scene.table(spec.section)
+        if spec.key is None:
+            tables += [(kind, n, dict(p), f"{spec.section}.{n}") for n, p in table.items()]
+        else:
+            params = {k: v for k, v in table.items() if k not in CORE[spec.section]}
+            tables.append((kind, table[spec.key], params, spec.section))
+    return tables
+
+
 def check_plugins(scene: Scene, plugins: PluginManager, seen: set[str]) -> None:
     """Construct every plugin a scene names (cheap: nothing is built), so that an unknown
     plugin or parameter is refused before any run starts."""
-    tables: list[tuple[str, str, dict[str, Any], str]] = [
-        (kind, name, dict(params), f"{section}.{name}")
-        for section, kind in PLUGIN_SECTIONS.items()
-        for name, params in scene.table(section).items()
-    ]
-    integ = dict(scene.table("integrator"))
-    tables.append(("integrator", integ.pop("name"), integ, "integrator"))
-    walls = {k: v for k, v in scene.table("walls").items() if k != "segments"}
-    tables.append(("wall_model", walls.pop("model"), walls, "walls"))
-    for kind, name, params, field in tables:
+    for kind, name, params, field in plugin_tables(scene):
         token = canonical_json([kind, name, params])
         if token not in seen:
             plugins.create(kind, name, params, field)
