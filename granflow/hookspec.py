@@ -5,10 +5,13 @@ Every hook is a *provider*: it takes no argument and returns ``{name: class}`` (
 plugin implements any subset of them with ``@granflow.hookimpl``; a function named
 ``granflow_*`` that matches no hook here is refused when the plugin is registered.
 
-When they are called: each time the registry of their kind is read
-(``PluginManager.registry(kind)``): when a scene is built (``granflow.build``), when
-``granflow run`` looks up its recorders, and by ``granflow plugins``. They must therefore be
-cheap and side-effect free: return the mapping, import nothing heavy.
+When they are called: once when the plugin is registered, to check that every class
+provided subclasses its kind's base class in ``granflow.interfaces`` and implements its
+abstract methods (a reference is checked when it is imported), and each time the registry of
+their kind is read (``PluginManager.registry(kind)``): when a scene is built
+(``granflow.build``), when ``granflow run`` looks up its recorders, and by ``granflow
+plugins``. They must therefore be cheap and side-effect free: return the mapping, import
+nothing heavy.
 
 Order: the plugin manager merges the mappings of every registered plugin in registration
 order (entry points in the order ``importlib.metadata`` lists them, then plugins registered

@@ -1,11 +1,14 @@
 """The base classes the five kinds of plugin implement.
 
-Every built-in and every user plugin subclasses one of these and is
-published by a hook in ``granflow.hookspec``. Hot-path methods receive whole arrays.
+Every built-in and every user plugin subclasses one of these and is published by a hook in
+``granflow.hookspec``; the plugin manager refuses a class that does not. They are abstract:
+what a plugin must implement is an ``abstractmethod``, so a class that leaves one out cannot
+be instantiated; everything else has a default. Hot-path methods receive whole arrays.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -24,7 +27,7 @@ if TYPE_CHECKING:
 PHASES = ("normal", "normal_cap", "tangential", "tangential_cap")
 
 
-class ForceLaw:
+class ForceLaw(ABC):
     """Adds scalar forces into ``contacts.fn`` (normal, repulsive > 0) and ``contacts.ft``.
 
     ``phase`` orders laws: "normal" laws run first, then "normal_cap" (laws that bound the
@@ -45,8 +48,9 @@ class ForceLaw:
     history: ClassVar[tuple[str, ...]] = ()
     passive: ClassVar[bool] = False
 
+    @abstractmethod
     def add_forces(self, contacts: ContactBatch) -> None:
-        raise NotImplementedError
+        """Add this law's forces on every contact of the batch into its ``fn`` and ``ft``."""
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float] | None:
         """(collision time, peak stiffness dF/dxi) of a head-on impact, for the pre-flight
@@ -88,18 +92,20 @@ class WallSet:
     seg_friction: np.ndarray = field(default_factory=lambda: np.empty(0))
 
 
-class WallModel:
+class WallModel(ABC):
     """Turns wall segments into fixed geometry the contact search indexes once."""
 
+    @abstractmethod
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
-        raise NotImplementedError
+        """The fixed discs and/or exact segments of ``segments`` (``d0``: the scene's diameter;
+        every random draw from ``rng``)."""
 
     def lammps(self, walls: WallSet) -> FrozenDiscs | None:
         """``walls`` (as this model built them) as LAMMPS atoms; None: no LAMMPS equivalent."""
         return None
 
 
-class Integrator:
+class Integrator(ABC):
     """Advances positions and velocities around one force evaluation.
 
     ``before_forces`` must leave in ``state.vel`` the velocity the forces should see (the
@@ -115,11 +121,14 @@ class Integrator:
     def bind(self, state: ParticleState, dt: float) -> None:
         """Allocate any extra per-particle columns (``state.add_column``)."""
 
+    @abstractmethod
     def before_forces(self, state: ParticleState, dt: float) -> None:
-        raise NotImplementedError
+        """The part of the step before the forces: leaves in ``state.vel`` the velocity the
+        forces see."""
 
+    @abstractmethod
     def after_forces(self, state: ParticleState, dt: float) -> None:
-        raise NotImplementedError
+        """The rest of the step, from the accelerations in ``state.acc``."""
 
     def checkpoint_state(self) -> dict[str, Any]:
         """Scalars a checkpoint must keep (per-particle data belongs in state columns)."""
@@ -133,7 +142,7 @@ class Integrator:
         return None
 
 
-class Source:
+class Source(ABC):
     """Inserts or removes particles (sources and sinks) at the steps its trigger names."""
 
     trigger: Trigger | None = None
@@ -141,8 +150,10 @@ class Source:
     def bind(self, simulation: Simulation) -> None:
         """Called once when the simulation is built."""
 
+    @abstractmethod
     def apply(self, simulation: Simulation) -> None:
-        """Called at each step the trigger fires."""
+        """Called at each step the trigger fires: insert through ``simulation.insert``,
+        remove through ``simulation.discharge``."""
 
     def on_event(self, simulation: Simulation, event: Event) -> None:
         """Called for every event of the run."""
@@ -159,8 +170,11 @@ class Source:
         return None
 
 
-class Observer:
-    """Reads the run at the steps its trigger names and at its events; never changes it."""
+class Observer(ABC):
+    """Reads the run at the steps its trigger names and at its events; never changes it.
+
+    Every callback has a default that does nothing: an observer overrides the ones it needs
+    (``observe`` with a ``trigger``, ``on_event``, ``end``, ...), so none is abstract."""
 
     trigger: Trigger | None = None
 

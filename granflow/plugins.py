@@ -4,89 +4,48 @@ the one table of the kinds of plugin (``KINDS``)."""
 from __future__ import annotations
 
 import inspect
-from collections.abc import Iterator, Mapping
-from contextlib import suppress
 from dataclasses import dataclass
 from functools import cache
-from importlib.metadata import EntryPoint, entry_points
+from importlib.metadata import entry_points
 from typing import Any
 
 import pluggy
 
 from . import hookspec
-from .errors import GranflowError, PluginError, SceneError
+from .errors import PluginError, SceneError
+from .interfaces import ForceLaw, Integrator, Observer, Source, WallModel
 from .params import parameters_of
+from .registry import Registry, one_line, unfit
 
 ENTRY_POINT_GROUP = "granflow"
 
 
 @dataclass(frozen=True)
 class Kind:
-    """A kind of plugin: the hook that provides its classes by name, and the scene section
-    that names them. A section holds one ``[section.NAME]`` table per plugin, or, with
-    ``key``, one ``[section]`` table whose ``key`` names the plugin and whose keys besides
-    the core's are its parameters; ``section`` None: scenes do not name this kind."""
+    """A kind of plugin: the hook that provides its classes by name, the base class each of
+    them subclasses, and the scene section that names them. A section holds one
+    ``[section.NAME]`` table per plugin, or, with ``key``, one ``[section]`` table whose
+    ``key`` names the plugin and whose keys besides the core's are its parameters;
+    ``section`` None: scenes do not name this kind."""
 
     hook: str
+    base: type
     section: str | None = None
     key: str | None = None
 
 
 # Every kind, in the order a scene's plugins are checked: a new kind is one entry here (with
-# its hook in ``granflow.hookspec``).
+# its hook in ``granflow.hookspec`` and its base class in ``granflow.interfaces``).
 KINDS: dict[str, Kind] = {
-    "force_law": Kind("granflow_force_laws", "forces"),
-    "wall_model": Kind("granflow_wall_models", "walls", key="model"),
-    "integrator": Kind("granflow_integrators", "integrator", key="name"),
-    "source": Kind("granflow_sources", "sources"),
-    "observer": Kind("granflow_observers", "observers"),
-    "recorder": Kind("granflow_recorders"),  # named in a scene as observers
+    "force_law": Kind("granflow_force_laws", ForceLaw, "forces"),
+    "wall_model": Kind("granflow_wall_models", WallModel, "walls", key="model"),
+    "integrator": Kind("granflow_integrators", Integrator, "integrator", key="name"),
+    "source": Kind("granflow_sources", Source, "sources"),
+    "observer": Kind("granflow_observers", Observer, "observers"),
+    "recorder": Kind("granflow_recorders", Observer),  # named in a scene as observers
 }
 # The scene sections of ``[section.NAME]`` plugin tables.
 PLUGIN_SECTIONS = tuple(k.section for k in KINDS.values() if k.section and k.key is None)
-
-
-class Registry(Mapping[str, type]):
-    """One kind's classes by name. A plugin may provide a ``"module:Class"`` reference
-    instead of a class: it is imported when first looked up, so that a command that never
-    builds the class never pays for its imports, and one that cannot be imported is kept
-    in ``broken`` under its plugin's entry point."""
-
-    def __init__(
-        self,
-        kind: str,
-        entries: dict[str, type | str],
-        owners: dict[str, str],
-        broken: dict[str, str],
-    ) -> None:
-        self.kind, self._entries, self._owners, self._broken = kind, entries, owners, broken
-
-    def __getitem__(self, name: str) -> type:
-        entry = self._entries[name]
-        if isinstance(entry, str):
-            try:
-                entry = self._entries[name] = EntryPoint(name, entry, "").load()
-            except Exception as exc:  # a plugin's import may raise anything
-                owner, problem = self._owners[name], f"{name!r} = {entry}: {_one_line(exc)}"
-                known = self._broken.get(owner)
-                if known is None or problem not in known:
-                    self._broken[owner] = f"{known}; {problem}" if known else problem
-                raise PluginError(f"plugin {owner}: {self.kind} {problem}") from None
-        return entry
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._entries)
-
-    def __len__(self) -> int:
-        return len(self._entries)
-
-    def loadable(self) -> dict[str, type]:
-        """Every class that can be imported; the others are left out, kept in ``broken``."""
-        loaded = {}
-        for name in self:
-            with suppress(PluginError):
-                loaded[name] = self[name]
-        return loaded
 
 
 class PluginManager:
@@ -109,9 +68,11 @@ class PluginManager:
         for entry in entry_points(group=ENTRY_POINT_GROUP):
             label = f"{entry.name} = {entry.value}"
             try:
-                self.register(_plugin_of(entry.load()), name=entry.name)
+                problem = self._admit(_plugin_of(entry.load()), entry.name)
             except Exception as exc:  # a plugin's import may raise anything
-                self.broken[label] = _one_line(exc)
+                problem = one_line(exc)
+            if problem:
+                self.broken[label] = problem
             else:
                 self._entry_points[entry.name] = label
 
@@ -120,20 +81,51 @@ class PluginManager:
         return self.pm.hook
 
     def register(self, plugin: object, name: str | None = None) -> None:
-        """Register a module or object holding ``@hookimpl`` functions; one that pluggy
-        refuses, or that holds no hook at all, is refused and leaves nothing behind."""
+        """Register a module or object holding ``@hookimpl`` functions. One that pluggy
+        refuses, that holds no hook at all or that provides a class which does not fit its
+        kind (no subclass of its base class, or an abstract method left out) is refused, in
+        one line naming it, and leaves nothing behind."""
+        problem = self._admit(plugin, name)
+        if problem:
+            raise PluginError(f"plugin {name or _name_of(plugin)}: {problem}")
+
+    def _admit(self, plugin: object, name: str | None) -> str | None:
+        """Register ``plugin``, or say in one line why not (and leave nothing behind)."""
         try:
             self.pm.register(plugin, name=name)
         except (ValueError, pluggy.PluginValidationError) as exc:
-            raise PluginError(_one_line(exc)) from exc
+            return one_line(exc)
         try:
             self.pm.check_pending()
         except pluggy.PluginValidationError as exc:
             self.pm.unregister(plugin)
-            raise PluginError(f"plugin hook not in granflow's hookspecs: {exc}") from exc
+            return f"plugin hook not in granflow's hookspecs: {exc}"
         if not self.pm.get_hookcallers(plugin):
             self.pm.unregister(plugin)
-            raise PluginError(f"{name or plugin!r} provides no granflow hook{_hint(plugin)}")
+            return f"provides no granflow hook{_hint(plugin)}"
+        problem = self._misfit(plugin)
+        if problem:
+            self.pm.unregister(plugin)
+        return problem
+
+    def _misfit(self, plugin: object) -> str | None:
+        """Why the first class ``plugin``'s providers return that does not fit its kind, or a
+        provider's failure, in one line; None when all fit. References (``"module:Class"``)
+        are checked when they are imported."""
+        for kind, spec in KINDS.items():
+            for impl in getattr(self.pm.hook, spec.hook).get_hookimpls():
+                if impl.plugin is not plugin:
+                    continue
+                try:
+                    provided = impl.function() or {}
+                    entries = [(n, e) for n, e in provided.items() if not isinstance(e, str)]
+                except Exception as exc:  # a plugin's hook may raise anything
+                    return f"{spec.hook}: {one_line(exc)}"
+                for entry_name, entry in entries:
+                    problem = unfit(spec.base, kind, entry_name, entry)
+                    if problem:
+                        return problem
+        return None
 
     def registry(self, kind: str) -> Registry:
         """Every class of one kind ('force_law', ...) by name, over all plugins."""
@@ -148,7 +140,7 @@ class PluginManager:
                         f"{kind} {name!r} is provided by both {owners[name]} and {owner}"
                     )
                 merged[name], owners[name] = cls, owner
-        return Registry(kind, merged, owners, self.broken)
+        return Registry(kind, KINDS[kind].base, merged, owners, self.broken)
 
     def _broken_note(self) -> str:
         """For an unknown name: the plugins that could not be loaded and might provide it."""
@@ -167,7 +159,10 @@ class PluginManager:
             known = ", ".join(sorted(available)) or "none"
             reason = f"unknown {kind.replace('_', ' ')} (known: {known}){self._broken_note()}"
             raise SceneError(field, name, reason)
-        cls = available[name]
+        try:
+            cls = available[name]
+        except PluginError as exc:  # its plugin provides it, but it cannot be used
+            raise SceneError(field, name, str(exc)) from None
         signature = inspect.signature(cls)
         accepts_any = any(p.kind is p.VAR_KEYWORD for p in signature.parameters.values())
         valid = ", ".join(parameters_of(cls) or signature.parameters) or "none"
@@ -192,6 +187,11 @@ def _plugin_of(target: object) -> object:
     return target() if inspect.isclass(target) else target
 
 
+def _name_of(plugin: object) -> str:
+    """A plugin registered without a name, as a message names it."""
+    return getattr(plugin, "__name__", None) or type(plugin).__qualname__
+
+
 def _hint(plugin: object) -> str:
     """For a module without hooks: the plugin classes it defines, as an entry point names them."""
     if not inspect.ismodule(plugin):
@@ -206,12 +206,6 @@ def _hint(plugin: object) -> str:
     return (
         f"; to register a plugin class it defines, name it: {', '.join(classes)}" if classes else ""
     )
-
-
-def _one_line(exc: BaseException) -> str:
-    """An error as one line, with its type unless granflow raised it on purpose."""
-    text = str(exc) if isinstance(exc, GranflowError) else f"{type(exc).__name__}: {exc}"
-    return " ".join(text.split())
 
 
 @cache

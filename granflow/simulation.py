@@ -128,7 +128,7 @@ class Simulation:
         self._check_trigger = Periodic(int(st["check_every"]))
         self._max_overlap_allowed = float(st["max_overlap"]) * self.mean_diameter
         self.preflight = self._preflight()
-        self._energy_checked = all(getattr(law, "passive", False) for law in self.force_laws)
+        self._energy_checked = all(law.passive for law in self.force_laws)
         # Past half the skin per step the neighbour list can miss contacts: a dt problem
         # whatever made the particle fast (a long fall is as good a reason as any).
         self._speed_limit = 0.5 * self.neighbours.skin / self.dt

@@ -59,7 +59,7 @@ def estimate(
                 "collision_scales nor damping_rate, so its stiffness and damping are not "
                 "in the stable-dt estimate"
             )
-        if not getattr(law, "passive", False):  # a law need not subclass ForceLaw
+        if not law.passive:
             report.warnings.append(
                 f"the energy check cannot see {type(law).__name__}: it does not declare "
                 "passive = True (that it only stores energy in repulsive contacts or takes "

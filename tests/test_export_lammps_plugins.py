@@ -73,22 +73,6 @@ def test_a_user_law_exports_through_its_lammps_method(tmp_path):
     assert exported(user, tmp_path / "user") == exported(builtin, tmp_path / "builtin")
 
 
-class NoMethod:
-    """A force law that does not subclass ``ForceLaw``: no ``lammps`` method at all."""
-
-    phase = "normal"
-    history = ()
-
-    def add_forces(self, contacts) -> None:
-        pass
-
-    def collision_scales(self, m_eff: float, speed: float) -> None:
-        return None
-
-    def damping_rate(self) -> float:
-        return 0.0
-
-
 class SaysNone(granflow.ForceLaw):
     def add_forces(self, contacts) -> None:
         pass
@@ -110,7 +94,6 @@ class SaysNotThis(SaysNone):
 @pytest.mark.parametrize(
     ("cls", "field", "reason"),
     [
-        (NoMethod, "forces.user", "has no LAMMPS equivalent: no lammps() method"),
         (SaysNone, "forces.user", "has no LAMMPS equivalent: its lammps() returns None"),
         (SaysWrongType, "forces.user", "lammps() gave a str, not LammpsContact"),
         (SaysNotThis, "forces.user.sticky", "attraction has no LAMMPS sub-model"),

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import abc
 import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
+from granflow_builtins.forces import Hooke
 
 import granflow
+import granflow.cli
 from granflow.errors import PluginError
 from granflow.plugins import KINDS, PLUGIN_SECTIONS, PluginManager
 from granflow.study.plan import check_plugins
@@ -102,7 +105,7 @@ def test_a_name_provided_twice_is_refused() -> None:
     class Again:
         @granflow.hookimpl
         def granflow_force_laws(self) -> dict:
-            return {"hertz": object}
+            return {"hertz": Hooke}
 
     manager = PluginManager()
     manager.register(Again(), name="again")
@@ -173,7 +176,7 @@ def test_a_failed_registration_leaves_the_manager_usable() -> None:
     class Fine:
         @granflow.hookimpl
         def granflow_force_laws(self) -> dict:
-            return {"fine": object}
+            return {"fine": Hooke}
 
     manager = PluginManager()
     with pytest.raises(PluginError):
@@ -200,7 +203,7 @@ def test_a_second_plugin_of_the_same_name_is_refused_and_takes_nothing_from_the_
     class Again:
         @granflow.hookimpl
         def granflow_force_laws(self) -> dict:
-            return {"stiction": object}
+            return {"stiction": Hooke}
 
     manager.register(Again(), name="again")
     with pytest.raises(PluginError, match="stiction") as twice:
@@ -229,3 +232,128 @@ def test_a_plugin_section_holds_tables(section: str) -> None:
     with pytest.raises(granflow.SceneError) as err:
         granflow.load_scene("two_discs", [f"{section}.x=1"])
     assert err.value.field == f"{section}.x"
+
+
+@pytest.mark.parametrize(
+    ("base", "required"),
+    [
+        (granflow.ForceLaw, {"add_forces"}),
+        (granflow.WallModel, {"build"}),
+        (granflow.Integrator, {"before_forces", "after_forces"}),
+        (granflow.Source, {"apply"}),
+        (granflow.Observer, set()),  # every callback of an observer is optional
+    ],
+)
+def test_the_base_classes_are_abstract_in_what_a_plugin_must_implement(
+    base: type, required: set[str]
+) -> None:
+    assert issubclass(base, abc.ABC)
+    assert base.__abstractmethods__ == required
+    incomplete = type("Incomplete", (base,), {})
+    if required:
+        with pytest.raises(TypeError, match="abstract"):
+            incomplete()
+    else:
+        incomplete()
+
+
+class NotALaw:
+    """Has a force law's methods, but is no ``granflow.ForceLaw``."""
+
+    phase = "normal"
+    history = ()
+    passive = True
+
+    def add_forces(self, contacts: granflow.ContactBatch) -> None:
+        pass
+
+
+class ProvidesNotALaw:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict:
+        return {"hooke_too": Hooke, "not_a_law": NotALaw}
+
+
+def test_a_class_that_does_not_subclass_its_base_is_refused_at_registration() -> None:
+    manager = PluginManager()
+    with pytest.raises(PluginError) as err:
+        manager.register(ProvidesNotALaw(), name="odd")
+    message = str(err.value)
+    assert message == (
+        "plugin odd: force_law 'not_a_law' = test_plugins.NotALaw is not a subclass of "
+        "granflow.ForceLaw"
+    )
+    assert "hooke_too" not in manager.registry("force_law")  # nothing of it is left behind
+
+
+NOT_A_LAW_SOURCE = """
+import granflow
+
+class NotALaw:
+    def add_forces(self, contacts):
+        pass
+
+@granflow.hookimpl
+def granflow_force_laws():
+    return {"not_a_law": NotALaw}
+"""
+
+
+def test_an_entry_point_with_such_a_class_is_broken_warned_of_and_named_by_a_scene(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    install_fake_distribution(tmp_path, "gf_not_a_law", NOT_A_LAW_SOURCE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    reason = "force_law 'not_a_law' = gf_not_a_law.NotALaw is not a subclass of granflow.ForceLaw"
+    assert manager.broken == {"gf_not_a_law = gf_not_a_law": reason}
+    scene = granflow.load_scene("two_discs", ["forces.not_a_law.k=1"])
+    with pytest.raises(granflow.SceneError) as err:
+        granflow.Simulation(scene, plugins=manager)
+    assert err.value.field == "forces.not_a_law"
+    assert f"gf_not_a_law = gf_not_a_law ({reason})" in str(err.value)
+    monkeypatch.setattr(granflow.plugins, "default_manager", lambda: manager)
+    monkeypatch.setattr(granflow.cli, "default_manager", lambda: manager)
+    assert granflow.cli.main(["plugins"]) == 0
+    (warning,) = capsys.readouterr().err.splitlines()
+    assert warning == f"granflow: warning: plugin gf_not_a_law = gf_not_a_law: {reason}"
+
+
+class RefersToNotALaw:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict:
+        return {"not_a_law": "test_plugins:NotALaw", "hooke_ref": "granflow_builtins.forces:Hooke"}
+
+
+def test_a_reference_to_such_a_class_is_refused_when_a_scene_asks_for_it() -> None:
+    manager = PluginManager()
+    manager.register(RefersToNotALaw(), name="refs")
+    registry = manager.registry("force_law")
+    assert "not_a_law" in registry and "not_a_law" not in registry.loadable()
+    assert registry["hooke_ref"] is Hooke
+    reason = "force_law 'not_a_law' = test_plugins.NotALaw is not a subclass of granflow.ForceLaw"
+    assert manager.broken == {"refs": reason}
+    scene = granflow.load_scene("two_discs", ["forces.not_a_law.k=1"])
+    with pytest.raises(granflow.SceneError) as err:
+        granflow.Simulation(scene, plugins=manager)
+    assert err.value.field == "forces.not_a_law"
+    assert err.value.reason == f"plugin refs: {reason}"
+
+
+class HalfALaw(granflow.ForceLaw):
+    """A force law without ``add_forces``."""
+
+
+class ProvidesHalfALaw:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict:
+        return {"half": HalfALaw}
+
+
+def test_a_class_that_leaves_out_what_it_must_implement_is_refused_at_registration() -> None:
+    with pytest.raises(PluginError) as err:
+        PluginManager().register(ProvidesHalfALaw())
+    assert str(err.value) == (
+        "plugin ProvidesHalfALaw: force_law 'half' = test_plugins.HalfALaw does not implement "
+        "add_forces (abstract in granflow.ForceLaw)"
+    )
