@@ -2,8 +2,11 @@
 
 Every hook is a *provider*: it takes no argument and returns ``{name: class}`` (or
 ``{name: "module:Class"}``, a reference imported only when a scene first uses the name). A
-plugin implements any subset of them with ``@granflow.hookimpl``; a function named
-``granflow_*`` that matches no hook here is refused when the plugin is registered.
+plugin implements any subset of them with ``@granflow.hookimpl``, and each implementation is
+verified against its spec here when the plugin is registered: one whose name matches no hook
+here (a misspelling, even marked ``optionalhook``), one that takes an argument its spec does
+not have, and a ``granflow_*`` function left without the marker are refused, in one line
+naming the plugin.
 
 When they are called: once when the plugin is registered, to check that every class
 provided subclasses its kind's base class in ``granflow.interfaces`` and implements its

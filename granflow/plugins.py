@@ -81,10 +81,12 @@ class PluginManager:
         return self.pm.hook
 
     def register(self, plugin: object, name: str | None = None) -> None:
-        """Register a module or object holding ``@hookimpl`` functions. One that pluggy
-        refuses, that holds no hook at all or that provides a class which does not fit its
-        kind (no subclass of its base class, or an abstract method left out) is refused, in
-        one line naming it, and leaves nothing behind."""
+        """Register a module or object holding ``@hookimpl`` functions, each verified against
+        its hook's spec. One that implements a hook granflow does not have (a misspelling),
+        takes an argument its hook's spec lacks, holds a ``granflow_`` function not marked as
+        a hook or no hook at all, or provides a class that does not fit its kind (no subclass
+        of its base class, or an abstract method left out) is refused, in one line naming it,
+        and leaves nothing behind."""
         problem = self._admit(plugin, name)
         if problem:
             raise PluginError(f"plugin {name or _name_of(plugin)}: {problem}")
@@ -92,21 +94,37 @@ class PluginManager:
     def _admit(self, plugin: object, name: str | None) -> str | None:
         """Register ``plugin``, or say in one line why not (and leave nothing behind)."""
         try:
-            self.pm.register(plugin, name=name)
-        except (ValueError, pluggy.PluginValidationError) as exc:
-            return one_line(exc)
-        try:
-            self.pm.check_pending()
+            self.pm.register(plugin, name=name)  # verifies each hook's arguments by its spec
         except pluggy.PluginValidationError as exc:
-            self.pm.unregister(plugin)
-            return f"plugin hook not in granflow's hookspecs: {exc}"
-        if not self.pm.get_hookcallers(plugin):
-            self.pm.unregister(plugin)
-            return f"provides no granflow hook{_hint(plugin)}"
-        problem = self._misfit(plugin)
+            return _spec_refusal(exc)
+        except ValueError as exc:  # the name, or the plugin, is registered already
+            return one_line(exc)
+        problem = self._unknown_hooks(plugin) or self._misfit(plugin)
         if problem:
             self.pm.unregister(plugin)
         return problem
+
+    def _unknown_hooks(self, plugin: object) -> str | None:
+        """Why the hooks ``plugin`` implements are not granflow's, in one line: hooks with no
+        spec (``check_pending`` for this plugin alone, optional hooks included: granflow's
+        specs are all in one module, so a hook without one is a misspelling), ``granflow_``
+        functions not marked ``@hookimpl`` (pluggy would pass over them), or no hook at all."""
+        callers = self.pm.get_hookcallers(plugin) or []
+        unknown = sorted(caller.name for caller in callers if not caller.has_spec())
+        if unknown:
+            hooks = sorted(n for n, c in vars(self.pm.hook).items() if c.has_spec())
+            return f"{', '.join(unknown)}: no such granflow hook (the hooks: {', '.join(hooks)})"
+        implemented = {caller.name for caller in callers}
+        unmarked = sorted(
+            attr
+            for attr in dir(plugin)
+            if attr.startswith(f"{hookspec.PROJECT}_")
+            and attr not in implemented
+            and callable(getattr(plugin, attr, None))
+        )
+        if unmarked:
+            return f"{', '.join(unmarked)}: not marked @granflow.hookimpl"
+        return None if callers else f"provides no granflow hook{_hint(plugin)}"
 
     def _misfit(self, plugin: object) -> str | None:
         """Why the first class ``plugin``'s providers return that does not fit its kind, or a
@@ -187,9 +205,19 @@ def _plugin_of(target: object) -> object:
     return target() if inspect.isclass(target) else target
 
 
+def _spec_refusal(exc: pluggy.PluginValidationError) -> str:
+    """pluggy's refusal of an implementation its hook's spec does not allow, in one line,
+    without its repetition of the plugin's name."""
+    lines = [" ".join(line.split()) for line in str(exc).splitlines()]
+    if len(lines) > 1 and lines[0].startswith("Plugin "):
+        hook = lines[0].partition(" for ")[2]  # "hook 'granflow_force_laws'"
+        lines = [hook, *lines[1:]] if hook else lines[1:]
+    return "; ".join(lines)
+
+
 def _name_of(plugin: object) -> str:
     """A plugin registered without a name, as a message names it."""
-    return getattr(plugin, "__name__", None) or type(plugin).__qualname__
+    return getattr(plugin, "__name__", None) or type(plugin).__name__
 
 
 def _hint(plugin: object) -> str:

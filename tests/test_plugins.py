@@ -90,15 +90,80 @@ def test_a_user_plugin_is_found_through_its_entry_point(
     assert np.all(sim.pairs.ft[sim.pairs.touch] == -2.0)
 
 
-def test_a_misspelled_hook_is_caught_at_registration() -> None:
+HOOKS = (
+    "granflow_force_laws, granflow_integrators, granflow_observers, granflow_recorders, "
+    "granflow_sources, granflow_wall_models"
+)
+
+
+@pytest.mark.parametrize("optional", [False, True])
+def test_a_misspelled_hook_is_caught_at_registration(optional: bool) -> None:
+    """Even one marked optional: granflow's specs are all in one module, so a hook without a
+    spec is a misspelling."""
+
     class Typo:
-        @granflow.hookimpl
+        @granflow.hookimpl(optionalhook=optional)
         def granflow_force_lawz(self) -> dict:
             return {}
 
     manager = PluginManager()
-    with pytest.raises(PluginError, match="granflow_force_lawz"):
-        manager.register(Typo())
+    with pytest.raises(PluginError) as err:
+        manager.register(Typo(), name="typo")
+    assert (
+        str(err.value)
+        == f"plugin typo: granflow_force_lawz: no such granflow hook (the hooks: {HOOKS})"
+    )
+    assert "typo" not in dict(manager.pm.list_name_plugin())
+
+
+def test_every_hook_granflow_calls_has_a_spec() -> None:
+    hooks = PluginManager().hook
+    assert all(getattr(hooks, kind.hook).has_spec() for kind in KINDS.values())
+
+
+def test_an_argument_the_spec_lacks_is_refused_at_registration() -> None:
+    class TakesTheScene:
+        @granflow.hookimpl
+        def granflow_force_laws(self, scene) -> dict:  # noqa: ANN001
+            return {}
+
+    manager = PluginManager()
+    with pytest.raises(PluginError) as err:
+        manager.register(TakesTheScene(), name="takes-the-scene")
+    message = str(err.value)
+    assert message.startswith("plugin takes-the-scene: hook 'granflow_force_laws'")
+    assert "{'scene'} are declared in the hookimpl but can not be found in the hookspec" in message
+    assert "\n" not in message
+    assert "takes-the-scene" not in dict(manager.pm.list_name_plugin())
+
+
+def test_a_hook_function_not_marked_as_one_is_refused() -> None:
+    """pluggy passes over a function without the marker: the plugin would lose it silently."""
+
+    class Unmarked:
+        @granflow.hookimpl
+        def granflow_sources(self) -> dict:
+            return {}
+
+        def granflow_force_laws(self) -> dict:
+            return {"stiction": Hooke}
+
+    with pytest.raises(PluginError) as err:
+        PluginManager().register(Unmarked())
+    assert str(err.value) == "plugin Unmarked: granflow_force_laws: not marked @granflow.hookimpl"
+
+
+def test_an_entry_point_whose_hook_takes_an_argument_is_broken(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    source = PLUGIN_SOURCE.replace("def granflow_force_laws():", "def granflow_force_laws(dt):")
+    install_fake_distribution(tmp_path, "gf_takes_dt", source)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    (problem,) = manager.broken.values()
+    assert problem.startswith("hook 'granflow_force_laws'; hookimpl definition:")
+    assert "{'dt'} are declared in the hookimpl but can not be found in the hookspec" in problem
+    assert "stiction" not in manager.registry("force_law")
 
 
 def test_a_name_provided_twice_is_refused() -> None:
