@@ -14,7 +14,8 @@ by about 1 %. The stages:
 - rebuild check / compaction: the "moved more than half the skin" test, dropping the dead;
 - contact geometry: normals, overlaps, relative velocities, masks (every step);
 - one line per force law: its ``add_forces``;
-- friction switches and scatter: ``finish`` and the sparse matvec onto particles;
+- friction switches and scatter: ``apply_laws`` less its laws, and the sparse matvec onto
+  particles;
 - integration: the integrator's two half steps;
 - sources, observers, checks: the outlet, snapshots and the stability check;
 - force assembly: summing the groups, a = F / m + g;
@@ -68,7 +69,7 @@ def instrument(sim: granflow.Simulation) -> None:
         (contacts.ContactBatch, "_adopt", "incidence matrix"),
         (contacts.PairContacts, "update", "contact geometry"),
         (contacts.LineContacts, "update", "contact geometry"),
-        (contacts.ContactBatch, "finish", "friction switches and scatter"),
+        (contacts.ContactBatch, "apply_laws", "friction switches and scatter"),
         (contacts.ContactBatch, "forces_on_particles", "friction switches and scatter"),
     ):
         setattr(cls, name, timed(label, getattr(cls, name)))

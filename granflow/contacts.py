@@ -8,7 +8,8 @@ declare. History is carried across rebuilds by sorted int64 pair keys and ``sear
 
 Every step the group fills the fields of ``ContactBatch`` for the whole list at once, with
 a 0/1 ``touch`` mask instead of compressing to touching pairs; force laws then add scalar
-normal (``fn``, repulsive > 0) and tangential (``ft``, along ``t = i n``) forces.
+normal (``fn``, repulsive > 0) and tangential (``ft``, along ``t = i n``) forces into them,
+in place: the two accumulators are the group's own arrays, which a law cannot replace.
 
 A group works in one floating-point precision, ``dtype`` (``[numerics] dtype``): float64 by
 default, or float32 for the per-contact geometry, forces and history. Positions stay double:
@@ -19,12 +20,20 @@ from the origin would otherwise be lost).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .accumulators import Accumulator, AccumulatorReplaced
 from .cellgrid import StaticDiscGrid
+from .errors import PluginError
 from .scatter import Incidence
 from .state import ParticleState
+
+if TYPE_CHECKING:
+    from .interfaces import ForceLaw
 
 PRECISIONS = ("float64", "float32")  # what ``[numerics] dtype`` may name
 _WALL_KEY = np.int64(1) << 31
@@ -52,7 +61,8 @@ class ContactBatch:
       ``m_eff``: reduced mass (m_i for walls); ``m_touch``: m_eff where touching, else 0;
       ``d_i``, ``d_j``: diameters (a line wall's partner has the scene's d0);
       ``touch_t``: ``touch`` restricted to contacts with friction;
-      ``fn``, ``ft``: the force accumulators laws add into; ``dt``: the time step;
+      ``fn``, ``ft``: the force accumulators laws write into in place (read-only
+      attributes: ``contacts.fn += f`` works, ``contacts.fn = f`` raises); ``dt``: the time step;
       ``history``: the per-contact columns the scene's force laws declared;
       ``real``, ``complex``: the group's precision (float64 and complex128 by default), the
       dtype of every per-contact field and of ``scratch``'s arrays.
@@ -85,7 +95,7 @@ class ContactBatch:
         for name in self.history_columns:
             self.history[name] = empty
         self.size = 0
-        self._work: dict[tuple[str, type], np.ndarray] = {}
+        self._fresh_work()
 
     def __len__(self) -> int:
         return self.size
@@ -100,7 +110,7 @@ class ContactBatch:
         ``rows_j`` (a wall) or ``rows_j=None`` gets no reaction force.
         """
         self.size = len(rows_i)
-        self._work = {}
+        self._fresh_work()
         if self.history_columns:
             assert keys is not None
             self._carry_history(keys)
@@ -131,6 +141,18 @@ class ContactBatch:
         self.keys = arrays["keys"].astype(np.int64)
         for name in self.history_columns:
             self.history[name] = arrays[f"history.{name}"].astype(self.real)
+
+    fn = Accumulator()  # the normal forces (repulsive > 0), added into in place
+    ft = Accumulator()  # the tangential forces (along t), added into in place
+
+    def _hold(self, fn: np.ndarray, ft: np.ndarray) -> None:
+        """Take ``fn`` and ``ft`` as this batch's accumulators."""
+        self.__dict__["fn"], self.__dict__["ft"] = fn, ft
+
+    def _fresh_work(self) -> None:
+        """New work arrays for a list of a new length, the accumulators among them."""
+        self._work: dict[tuple[str, type], np.ndarray] = {}
+        self._hold(self.scratch("core.fn"), self.scratch("core.ft"))
 
     def scratch(self, name: str, dtype: type | None = None) -> np.ndarray:
         """A work array of the list's length (of the group's ``real`` dtype unless said), the
@@ -165,9 +187,7 @@ class ContactBatch:
 
     def _clear_derived(self) -> None:
         """Reset the accumulators and forget the fields derived on demand."""
-        self.fn = self.scratch("core.fn")
         self.fn.fill(0.0)
-        self.ft = self.scratch("core.ft")
         self.ft.fill(0.0)
         self._m_touch: np.ndarray | None = None
         self._touch_t: np.ndarray | None = None
@@ -190,16 +210,18 @@ class ContactBatch:
             )
         return self._touch_t
 
-    def finish(self) -> None:
-        """Take the accumulators in the group's precision (a law may have put its result in
-        an array of its own) and apply per-contact friction switches to the tangential
-        force."""
-        if self.fn.dtype != self.real:
-            self.fn = self.fn.astype(self.real)
-        if self.ft.dtype != self.real:
-            self.ft = self.ft.astype(self.real)
+    def apply_laws(self, laws: Sequence[ForceLaw]) -> None:
+        """Every law adds its forces into ``fn`` and ``ft``, in order; then the per-contact
+        friction switches apply to the tangential force. A law that replaces an
+        accumulator instead of writing into it is refused, naming it."""
+        try:
+            for law in laws:
+                law.add_forces(self)
+        except AccumulatorReplaced as exc:
+            cls = type(law)
+            raise PluginError(f"force law {cls.__module__}.{cls.__qualname__}: {exc}") from None
         if self.friction is not None:
-            self.ft *= self.friction
+            np.multiply(self.ft, self.friction, out=self.ft)
 
 
 class PairContacts(ContactBatch):
@@ -323,14 +345,13 @@ class PairContacts(ContactBatch):
         self._clear_derived()
 
     def adopt_chunks(self) -> None:
-        """Take as this group's fields the work arrays that ``update``, the force laws and
-        ``finish`` filled chunk by chunk (``granflow.threads``)."""
+        """Take as this group's fields the work arrays that ``update`` filled chunk by chunk
+        (``granflow.threads``; the force laws wrote into the group's own accumulators)."""
         c = self.complex
         self.xi, self.n = self.scratch("core.xi"), self.scratch("core.n", c)
         self.touch = self.scratch("core.touch", np.bool_)
         rel = self.scratch("core.rel", c)
         self.vn, self.vt = rel.real, rel.imag
-        self.fn, self.ft = self.scratch("core.fn"), self.scratch("core.ft")
         self._m_touch = self._touch_t = None
 
 

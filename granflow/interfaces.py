@@ -30,13 +30,18 @@ PHASES = ("normal", "normal_cap", "tangential", "tangential_cap")
 class ForceLaw(ABC):
     """Adds scalar forces into ``contacts.fn`` (normal, repulsive > 0) and ``contacts.ft``.
 
+    A law writes into these two arrays in place (``contacts.fn += f``, or a ufunc with
+    ``out=contacts.ft``) and never replaces them: they are the group's own arrays, shared with
+    the threads' chunks and the scatter, and assigning another array to one raises, stopping
+    the run with an error naming the law.
+
     ``phase`` orders laws: "normal" laws run first, then "normal_cap" (laws that bound the
     normal force the others added), "tangential", and "tangential_cap" (such as a Coulomb
     criterion); within a phase, in the scene's order. ``history`` names
     per-contact columns the law needs; the engine allocates them only if some law asks.
     The fields are in the group's precision (``contacts.real``: float32 where the scene sets
-    ``numerics.dtype``); ``contacts.scratch`` gives work arrays in it, and results a law puts
-    in arrays of its own are taken in it after the last law.
+    ``numerics.dtype``); ``contacts.scratch`` gives work arrays in it, and double values a law
+    adds (``contacts.fn += x64``) are rounded to it as they are added.
 
     ``passive`` says that the law only stores energy in repulsive contacts (a spring) or takes
     it away (a dashpot, friction): the in-run energy check (``granflow.energy``) assumes it of

@@ -345,9 +345,7 @@ class Simulation:
                 peak, f = self._pool.forces(group, state, self.force_laws)
             else:
                 group.update(state)
-                for law in self.force_laws:
-                    law.add_forces(group)
-                group.finish()
+                group.apply_laws(self.force_laws)
                 peak = float(group.xi.max())  # a Python float whatever the precision
                 f = group.forces_on_particles()
             if peak > self._window_overlap:

@@ -36,6 +36,7 @@ class ContactChunk(ContactBatch):
         self.keys = group.keys
         self.history = {name: col[a:b] for name, col in group.history.items()}
         self.friction = None if group.friction is None else group.friction[a:b]
+        self._hold(group.fn[a:b], group.ft[a:b])
         for name in group.chunk_fields:  # type: ignore[attr-defined]
             setattr(self, name, getattr(group, name)[a:b])
 
@@ -45,14 +46,7 @@ class ContactChunk(ContactBatch):
     def work(self, state: ParticleState, laws: Sequence[ForceLaw]) -> float:
         """Geometry, forces and pair forces of this chunk; returns its largest overlap."""
         type(self.group).update(self, state)  # type: ignore[arg-type]
-        for law in laws:
-            law.add_forces(self)
-        self.finish()
-        for name in ("fn", "ft"):  # a law may have put its result in an array of its own
-            mine, home = getattr(self, name), self.scratch(f"core.{name}")
-            if mine.__array_interface__["data"] != home.__array_interface__["data"]:
-                np.copyto(home, mine)
-                setattr(self, name, home)
+        self.apply_laws(laws)
         self.pair_forces()
         return float(self.xi.max()) if self.size else 0.0
 

@@ -136,39 +136,66 @@ def test_float32_run_writes_its_summary_and_checkpoint(tmp_path: Path) -> None:
     assert (out / "run.mcap").stat().st_size > 0
 
 
-class WideLaw(granflow.ForceLaw):
-    """A user's law that puts its results in new float64 arrays (adding nothing)."""
+class NewArrays(granflow.ForceLaw):
+    """A law that puts its results in new float64 arrays (adding nothing): not allowed."""
 
     phase = "tangential"
     passive = True
 
     def add_forces(self, c: granflow.ContactBatch) -> None:
         c.fn = c.fn.astype(np.float64) + np.zeros(len(c.fn))
-        c.ft = c.ft.astype(np.float64) - np.zeros(len(c.ft))
 
 
-class WidePlugin:
+class AddsDouble(granflow.ForceLaw):
+    """A law that adds double values into the accumulators in place (adding nothing)."""
+
+    phase = "tangential"
+    passive = True
+
+    def add_forces(self, c: granflow.ContactBatch) -> None:
+        c.fn += np.zeros(len(c.fn), np.float64)
+        c.ft -= np.zeros(len(c.ft), np.float64)
+
+
+class Provider:
     @granflow.hookimpl
     def granflow_force_laws(self) -> dict[str, type]:
-        return {"wide": WideLaw}
+        return {"new_arrays": NewArrays, "adds_double": AddsDouble}
+
+
+def _with_law(law: str, threads: int) -> tuple[granflow.Simulation, granflow.Simulation]:
+    """small_hopper in float32 with and without the user's ``law``."""
+    manager = granflow.PluginManager()
+    manager.register(Provider())
+    overrides = [FLOAT32, "scene.steps=1500", f"numerics.threads={threads}"]
+    overrides += ["numerics.thread_from=1"]
+    scene = granflow.load_scene("small_hopper", overrides)
+    scene.data["forces"][law] = {}
+    return granflow.Simulation(scene, manager), _simulation("small_hopper", *overrides)
 
 
 @pytest.mark.filterwarnings("ignore:the pre-flight cannot see")
 @pytest.mark.parametrize("threads", [1, 2])
-def test_a_law_that_returns_double_arrays_runs_in_float32(threads: int) -> None:
-    """The group takes a law's own fn and ft in its precision: the run is the one without
-    the law, bit for bit."""
-    manager = granflow.PluginManager()
-    manager.register(WidePlugin())
-    overrides = [FLOAT32, "scene.steps=1500", f"numerics.threads={threads}"]
-    overrides += ["numerics.thread_from=1"]
-    scene = granflow.load_scene("small_hopper", overrides)
-    scene.data["forces"]["wide"] = {}
-    with_law = granflow.Simulation(scene, manager)
+def test_a_law_that_puts_fn_and_ft_in_new_arrays_is_refused_naming_it(threads: int) -> None:
+    with_law, _ = _with_law("new_arrays", threads)
+    with pytest.raises(granflow.PluginError) as err:
+        with_law.run()
+    assert str(err.value) == (
+        "force law test_precision.NewArrays: contacts.fn was replaced by another array: a force "
+        "law writes into fn and ft in place (contacts.fn += f, or out=contacts.fn)"
+    )
+
+
+@pytest.mark.filterwarnings("ignore:the pre-flight cannot see")
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_law_that_writes_double_values_in_place_runs_in_float32(threads: int) -> None:
+    """``contacts.fn += x64`` rounds into the float32 accumulator: the run is the one without
+    the law, bit for bit, and the accumulators stay the group's float32 arrays."""
+    with_law, without = _with_law("adds_double", threads)
     with_law.run()
-    without = _simulation("small_hopper", *overrides)
     without.run()
     assert with_law.state_sha256() == without.state_sha256()
+    assert with_law.pairs.fn.dtype == with_law.pairs.ft.dtype == np.float32
 
 
 @pytest.mark.parametrize("dtype", ["float64", "float32"])

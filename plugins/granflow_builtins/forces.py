@@ -2,7 +2,9 @@
 
 Conventions (see ``granflow.ContactBatch``): ``fn`` is the normal force on particle i
 pushing it away from its partner (repulsive > 0); ``ft`` is the tangential force on i along
-t = i n; xi is the overlap; vn, vt the normal and tangential parts of v_i - v_j.
+t = i n; xi is the overlap; vn, vt the normal and tangential parts of v_i - v_j. The laws
+write into ``fn`` and ``ft`` in place, as ufuncs with ``out=`` (``np.add(c.fn, f, out=c.fn)``
+is ``c.fn += f`` without assigning the attribute back: one call less a step).
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ class Hertz(ForceLaw):
         f = np.sqrt(c.xi, out=c.scratch("hertz"))  # Y (xi sqrt(xi)), in place
         f *= c.xi
         f *= self.Y
-        c.fn += f
+        np.add(c.fn, f, out=c.fn)
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         t_c = HERTZ_TIME * (m_eff / self.Y) ** 0.4 * speed**-0.2
@@ -53,7 +55,7 @@ class Hooke(ForceLaw):
         self.k = k
 
     def add_forces(self, c: ContactBatch) -> None:
-        c.fn += np.multiply(c.xi, self.k, out=c.scratch("hooke"))
+        np.add(c.fn, np.multiply(c.xi, self.k, out=c.scratch("hooke")), out=c.fn)
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         return np.pi * np.sqrt(m_eff / self.k), self.k
@@ -86,7 +88,7 @@ class NormalDashpot(ForceLaw):
     def add_forces(self, c: ContactBatch) -> None:
         f = np.multiply(c.m_touch, c.vn, out=c.scratch("normal_dashpot"))
         f *= self.gamma
-        c.fn += f
+        np.add(c.fn, f, out=c.fn)
         if self.clip:
             np.maximum(c.fn, 0.0, out=c.fn)
 
@@ -110,7 +112,7 @@ class ViscousShear(ForceLaw):
     def add_forces(self, c: ContactBatch) -> None:
         f = np.multiply(c.m_touch, c.vt, out=c.scratch("viscous_shear"))
         f *= self.gamma_s
-        c.ft -= f
+        np.subtract(c.ft, f, out=c.ft)
 
     def damping_rate(self) -> float:
         return self.gamma_s
@@ -157,7 +159,7 @@ class Cundall(ForceLaw):
         # where the cap bit, the spring takes the length that gives the capped force; elsewhere
         # this gives back the same length (to rounding)
         np.divide(np.subtract(others, total, out=work), self.k_s, out=spring)
-        c.ft = total
+        np.copyto(others, total)  # the total replaces the others' share in c.ft
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         """The spring's own period and stiffness: a tangential oscillation an explicit
