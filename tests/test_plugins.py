@@ -174,8 +174,12 @@ def test_a_name_provided_twice_is_refused() -> None:
 
     manager = PluginManager()
     manager.register(Again(), name="again")
-    with pytest.raises(PluginError, match="hertz"):
+    with pytest.raises(PluginError) as err:
         manager.registry("force_law")
+    # in registration order, as granflow.hookspec says: the entry points, then by hand
+    assert str(err.value) == (
+        "force_law 'hertz' is provided by both builtins = granflow_builtins and again"
+    )
 
 
 def test_observers_are_the_one_channel_for_watching_a_run() -> None:
