@@ -150,7 +150,7 @@ class PluginManager:
         hook = getattr(self.pm.hook, KINDS[kind].hook)
         merged: dict[str, type | str] = {}
         owners: dict[str, str] = {}
-        for impl in reversed(hook.get_hookimpls()):
+        for impl in hook.get_hookimpls():  # in registration order (pluggy calls them reversed)
             owner = self._entry_points.get(impl.plugin_name, impl.plugin_name)
             for name, cls in (impl.function() or {}).items():
                 if name in merged and merged[name] != cls:
