@@ -1,17 +1,18 @@
 """The one hookspec module: what a plugin provides to granflow.
 
 Every hook is a *provider*: it takes no argument and returns ``{name: class}`` (or
-``{name: "module:Class"}``, a reference imported only when a scene first uses the name). A
+``{name: "module:Class"}``, a reference imported only when a scene first uses the name), or,
+for ``granflow_lammps_mappings``, read by the LAMMPS exporter alone, ``{class: function}``. A
 plugin implements any subset of them with ``@granflow.hookimpl``, and each implementation is
 verified against its spec here when the plugin is registered: one whose name matches no hook
 here (a misspelling, even marked ``optionalhook``), one that takes an argument its spec does
 not have, and a ``granflow_*`` function left without the marker are refused, in one line
 naming the plugin.
 
-When they are called: once when the plugin is registered, to check that every class
-provided subclasses its kind's base class in ``granflow.interfaces`` and implements its
-abstract methods (a reference is checked when it is imported), and each time the registry of
-their kind is read (``PluginManager.registry(kind)``): when a scene is built
+When the ``{name: class}`` hooks are called: once when the plugin is registered, to check
+that every class provided subclasses its kind's base class in ``granflow.interfaces`` and
+implements its abstract methods (a reference is checked when it is imported), and each time
+the registry of their kind is read (``PluginManager.registry(kind)``): when a scene is built
 (``granflow.build``), when ``granflow run`` looks up its recorders, and by ``granflow
 plugins``. They must therefore be cheap and side-effect free: return the mapping, import
 nothing heavy.
@@ -31,7 +32,8 @@ are no run-level notification hooks beside them.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import pluggy
 
@@ -89,3 +91,23 @@ def granflow_recorders() -> dict[str, type[Observer]]:
     Each is also provided by ``granflow_observers`` under the same name. Read by ``granflow
     run`` before it builds the scene; a recorder whose class cannot be imported is left out
     with a one-line warning."""
+
+
+@hookspec
+def granflow_lammps_mappings() -> dict[type, Callable[..., Any]]:
+    """How plugin classes are written for LAMMPS (``granflow export lammps``): ``{class:
+    function}``, each function giving an instance's part (``granflow.export.lammps_model``):
+
+    - a force law: ``function(law) -> LammpsContact``, its share of the pair model;
+    - a wall model: ``function(model, walls) -> FrozenDiscs``, the ``WallSet`` it built as
+      frozen atoms;
+    - an integrator: ``function(integrator) -> str``, the style of the LAMMPS fix that
+      integrates as it does ("nve");
+    - a source: ``function(source) -> Evaporate``, a deletion of fallen particles.
+
+    A function raises ``NotExpressible(param, value, reason)`` for a parameter LAMMPS cannot
+    express. A class without a mapping of its own exports as its nearest base class with one
+    does (a subclass of a built-in as the built-in); one with none is refused by the exporter,
+    naming its scene field and class. A class mapped by two plugins with two different
+    functions is refused, naming both. Read only by the exporter: import the mapping module in
+    the hook's body, so that a run never imports ``granflow.export``."""

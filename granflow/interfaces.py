@@ -20,7 +20,6 @@ from .triggers import Trigger
 if TYPE_CHECKING:
     from .contacts import ContactBatch
     from .events import Event
-    from .export.lammps_model import Evaporate, FrozenDiscs, LammpsContact
     from .simulation import Simulation
     from .state import ParticleState
 
@@ -66,10 +65,6 @@ class ForceLaw(ABC):
         """Largest velocity-damping rate (1/s) the law adds; explicit schemes need it small."""
         return 0.0
 
-    def lammps(self) -> LammpsContact | None:
-        """This law's share of a LAMMPS ``pair_style granular`` model; None: it has none."""
-        return None
-
 
 @dataclass(frozen=True)
 class Segment:
@@ -105,10 +100,6 @@ class WallModel(ABC):
         """The fixed discs and/or exact segments of ``segments`` (``d0``: the scene's diameter;
         every random draw from ``rng``)."""
 
-    def lammps(self, walls: WallSet) -> FrozenDiscs | None:
-        """``walls`` (as this model built them) as LAMMPS atoms; None: no LAMMPS equivalent."""
-        return None
-
 
 class Integrator(ABC):
     """Advances positions and velocities around one force evaluation.
@@ -142,10 +133,6 @@ class Integrator(ABC):
     def restore_state(self, saved: dict[str, Any]) -> None:
         """Inverse of ``checkpoint_state``."""
 
-    def lammps(self) -> str | None:
-        """Style of the LAMMPS fix that integrates as this does ("nve"); None: there is none."""
-        return None
-
 
 class Source(ABC):
     """Inserts or removes particles (sources and sinks) at the steps its trigger names."""
@@ -169,10 +156,6 @@ class Source(ABC):
 
     def restore_state(self, saved: dict[str, Any]) -> None:
         """Inverse of ``checkpoint_state``."""
-
-    def lammps(self) -> Evaporate | None:
-        """This sink as a LAMMPS deletion of fallen particles; None: no LAMMPS equivalent."""
-        return None
 
 
 class Observer(ABC):

@@ -145,14 +145,21 @@ class PluginManager:
                         return problem
         return None
 
+    def provided(self, hook: str) -> list[tuple[str, dict[Any, Any]]]:
+        """Every plugin's answer to the provider ``hook``, in registration order, with the
+        plugin as a refusal names it (its entry point)."""
+        impls = getattr(self.pm.hook, hook).get_hookimpls()  # pluggy calls them reversed
+        return [
+            (self._entry_points.get(impl.plugin_name, impl.plugin_name), impl.function() or {})
+            for impl in impls
+        ]
+
     def registry(self, kind: str) -> Registry:
         """Every class of one kind ('force_law', ...) by name, over all plugins."""
-        hook = getattr(self.pm.hook, KINDS[kind].hook)
         merged: dict[str, type | str] = {}
         owners: dict[str, str] = {}
-        for impl in hook.get_hookimpls():  # in registration order (pluggy calls them reversed)
-            owner = self._entry_points.get(impl.plugin_name, impl.plugin_name)
-            for name, cls in (impl.function() or {}).items():
+        for owner, provided in self.provided(KINDS[kind].hook):
+            for name, cls in provided.items():
                 if name in merged and merged[name] != cls:
                     raise PluginError(
                         f"{kind} {name!r} is provided by both {owners[name]} and {owner}"

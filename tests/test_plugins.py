@@ -91,8 +91,8 @@ def test_a_user_plugin_is_found_through_its_entry_point(
 
 
 HOOKS = (
-    "granflow_force_laws, granflow_integrators, granflow_observers, granflow_recorders, "
-    "granflow_sources, granflow_wall_models"
+    "granflow_force_laws, granflow_integrators, granflow_lammps_mappings, granflow_observers, "
+    "granflow_recorders, granflow_sources, granflow_wall_models"
 )
 
 

@@ -25,16 +25,17 @@ diameters, masses and velocities) and translates the paper's force model into
 - Outlets: ``fix evaporate`` deletes the free particles below ``below`` every
   ``delete_every`` steps (the outlet's own ``every`` by default), and once more after the run.
 
-The exporter knows LAMMPS, not the plugins: each plugin says what it is through the optional
-``lammps`` method of its interface (the parts are in ``lammps_model``), so a subclass of a
-built-in exports as the built-in does. A force law returns its share of the pair model
-(``LammpsContact``: normal model, damping, limit_damping, tangential damping and spring), a
-wall model its discs as frozen atoms (``FrozenDiscs``), an integrator its fix style
-(``"nve"``), a sink its deletion of fallen particles (``Evaporate``). What a plugin cannot
-express (no method, None, or ``NotExpressible`` for one of its parameters: exact line walls,
-an outlet gate, integrators other than velocity Verlet, the refill) raises ``SceneError`` in
-one line naming the scene field and the plugin's class. Observers are left out; they do not
-change the dynamics.
+The exporter knows LAMMPS, not the plugins: each plugin package maps its classes to their
+parts (``lammps_model``) through the ``granflow_lammps_mappings`` hook, read into a registry
+by ``lammps_mappings``, and a subclass of a built-in exports as the built-in does. A force
+law's mapping gives its share of the pair model (``LammpsContact``: normal model, damping,
+limit_damping, tangential damping and spring), a wall model's its discs as frozen atoms
+(``FrozenDiscs``), an integrator's its fix style (``"nve"``), a sink's its deletion of fallen
+particles (``Evaporate``). What cannot be expressed (a class with no mapping, or a mapping
+that raises ``NotExpressible`` for one of its parameters: exact line walls, an outlet gate,
+integrators other than velocity Verlet, the refill) raises ``SceneError`` in one line naming
+the scene field and the plugin's class. Observers are left out; they do not change the
+dynamics.
 Contact history (the Cundall springs) is not exported, so export before the first step for a
 start identical to granflow's.
 """
@@ -50,8 +51,8 @@ import numpy as np
 
 from .. import __version__
 from ..errors import SceneError
+from .lammps_mappings import LammpsMappings, force_model, integrator_fix, sinks, wall_discs
 from .lammps_model import FrozenDiscs, NormalModel, num
-from .lammps_plugins import force_model, integrator_fix, sinks, wall_discs
 
 if TYPE_CHECKING:
     from ..simulation import Simulation
@@ -116,7 +117,7 @@ def lammps_types(sim: Simulation, kn_tolerance: float = DEFAULT_KN_TOLERANCE) ->
     (relative) of granflow's. A group with at most 8 distinct diameters, or
     ``kn_tolerance = 0``, gets one exact type per diameter (LAMMPS then holds one
     coefficient set per pair of types: keep that for small scenes)."""
-    return _types(sim, kn_tolerance, wall_discs(sim))
+    return _types(sim, kn_tolerance, wall_discs(sim, LammpsMappings(sim.plugins)))
 
 
 def _types(sim: Simulation, kn_tolerance: float, discs: FrozenDiscs | None) -> LammpsTypes:
@@ -206,11 +207,12 @@ def export_lammps(
     thermo_every: int | None = None,
 ) -> LammpsExportInfo:
     """Like ``write_lammps``, returning the paths, the atom types and the step count."""
-    outlets = sinks(sim)  # first: an outlet gate also shows as a line wall
-    discs = wall_discs(sim)  # before the check for line walls: a wall model names itself
+    mappings = LammpsMappings(sim.plugins)
+    outlets = sinks(sim, mappings)  # first: an outlet gate also shows as a line wall
+    discs = wall_discs(sim, mappings)  # before the check for line walls: a model names itself
     _check_supported(sim)
-    fix_style = integrator_fix(sim)
-    model = force_model(sim)
+    fix_style = integrator_fix(sim, mappings)
+    model = force_model(sim, mappings)
     # a k_n the same for every pair (a linear spring) needs no binning
     types = _types(sim, kn_tolerance if model.normal.per_pair else math.inf, discs)
     if not model.normal.per_pair:

@@ -1,18 +1,19 @@
-"""What a plugin says it is in LAMMPS, and how the force laws' parts compose into one model.
+"""What a plugin is in LAMMPS, and how the force laws' parts compose into one model.
 
 LAMMPS's ``pair_style granular`` composes a contact model from sub-models (normal, damping,
-tangential, ...), each owning its coefficients. granflow's plugins describe themselves the
-same way, through an optional ``lammps`` method on their interface:
+tangential, ...), each owning its coefficients. granflow's plugins are described the same
+way, by the mapping of their class (``granflow_lammps_mappings``, read by
+``lammps_mappings``) to one of these parts:
 
-- ``ForceLaw.lammps()`` -> ``LammpsContact``: the sub-models the law fills and their
-  coefficients; ``PairModel.compose`` adds up the laws' parts in the order they run.
-- ``WallModel.lammps(walls)`` -> ``FrozenDiscs``: the wall discs as atoms held by
+- a force law -> ``LammpsContact``: the sub-models the law fills and their coefficients;
+  ``PairModel.compose`` adds up the laws' parts in the order they run.
+- a wall model (with the walls it built) -> ``FrozenDiscs``: the wall discs as atoms held by
   ``fix freeze``.
-- ``Integrator.lammps()`` -> the style of the fix that integrates as it does (``"nve"``).
-- ``Source.lammps()`` -> ``Evaporate``: a sink deleting the particles below a height.
+- an integrator -> the style of the fix that integrates as it does (``"nve"``).
+- a source -> ``Evaporate``: a sink deleting the particles below a height.
 
-A method that returns None (the interfaces' default) means "no LAMMPS equivalent"; a plugin
-that has one only for some of its parameters raises ``NotExpressible`` for the others.
+A class without a mapping has no LAMMPS equivalent; a mapping that has one only for some of
+its plugin's parameters raises ``NotExpressible`` for the others.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ def num(x: float) -> str:
 
 
 class NotExpressible(Exception):
-    """Raised by a plugin's ``lammps`` method: parameter ``param`` = ``value`` has no LAMMPS
+    """Raised by a plugin's LAMMPS mapping: parameter ``param`` = ``value`` has no LAMMPS
     equivalent, for ``reason``."""
 
     def __init__(self, param: str, value: Any, reason: str) -> None:

@@ -2,6 +2,9 @@
 entry-point group exactly as a user's package registers its own; the recorders are a plugin
 of their own (``granflow_builtins.recording``)."""
 
+from collections.abc import Callable
+from typing import Any
+
 from granflow import hookimpl
 
 from . import forces, integrators, measure, observers, sources, walls
@@ -44,3 +47,10 @@ def granflow_observers() -> dict[str, type]:
         "density": measure.DensityProbe,
         "clogs": measure.ClogDetector,
     }
+
+
+@hookimpl
+def granflow_lammps_mappings() -> dict[type, Callable[..., Any]]:
+    from .lammps import MAPPINGS  # here: only the exporter calls this hook
+
+    return MAPPINGS

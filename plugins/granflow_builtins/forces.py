@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 
 from granflow import ContactBatch, ForceLaw
-from granflow.export.lammps_model import LammpsContact, NormalModel, TangentialSpring
 from granflow.params import Param, boolean, declare, non_negative_real, positive_real
 
 HERTZ_TIME = 3.2181  # head-on Hertz contact time is 3.2181 (m_eff / Y)^(2/5) v^(-1/5)
@@ -39,9 +38,6 @@ class Hertz(ForceLaw):
         xi_max = (1.25 * m_eff * speed**2 / self.Y) ** 0.4
         return t_c, 1.5 * self.Y * np.sqrt(xi_max)
 
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(normal=NormalModel("hertz", float(self.Y), "Y"))
-
 
 class Hooke(ForceLaw):
     """A linear spring, F_n = k xi: the usual alternative to Hertz (contact time
@@ -59,9 +55,6 @@ class Hooke(ForceLaw):
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         return np.pi * np.sqrt(m_eff / self.k), self.k
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(normal=NormalModel("hooke", float(self.k), "k"))
 
 
 class NormalDashpot(ForceLaw):
@@ -95,9 +88,6 @@ class NormalDashpot(ForceLaw):
     def damping_rate(self) -> float:
         return self.gamma
 
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(damping=float(self.gamma), limit_damping=bool(self.clip))
-
 
 class ViscousShear(ForceLaw):
     """Eq. (2a): F_t = -gamma_s m_eff v_t, ``gamma_s`` in 1/s (paper: 0 to 500 Hz)."""
@@ -116,9 +106,6 @@ class ViscousShear(ForceLaw):
 
     def damping_rate(self) -> float:
         return self.gamma_s
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(tangential_damping=float(self.gamma_s))
 
 
 class Cundall(ForceLaw):
@@ -165,6 +152,3 @@ class Cundall(ForceLaw):
         """The spring's own period and stiffness: a tangential oscillation an explicit
         scheme must resolve too (far slower than the normal contact's at the paper's k_s)."""
         return np.pi * np.sqrt(m_eff / self.k_s), self.k_s
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(spring=TangentialSpring(float(self.k_s), float(self.mu)))

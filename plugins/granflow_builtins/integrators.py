@@ -23,9 +23,6 @@ class VelocityVerlet(Integrator):
     def after_forces(self, state: ParticleState, dt: float) -> None:
         state.vel += np.multiply(0.5 * dt, state.acc, out=state.scratch("integrator"))
 
-    def lammps(self) -> str:
-        return "nve"  # LAMMPS's fix nve is velocity Verlet too
-
 
 class SemiImplicitEuler(Integrator):
     """Symplectic Euler: forces at (x_n, v_n), then v += a dt, x += v dt. First order,

@@ -10,7 +10,6 @@ import numpy as np
 from granflow import Event, Simulation, Source
 from granflow.errors import SceneError, require
 from granflow.events import DISCHARGED
-from granflow.export.lammps_model import Evaporate, NotExpressible
 from granflow.geometry import place_random
 from granflow.params import Param, array_of, declare, integer, non_negative_real, optional, real
 from granflow.triggers import At, Periodic
@@ -70,15 +69,6 @@ class Outlet(Source):
         fallen = np.flatnonzero((s.pos.imag < self.below) & s.alive)
         if len(fallen):
             simulation.discharge(fallen)
-
-    def lammps(self) -> Evaporate:
-        if self.opens_at > 0:
-            raise NotExpressible(
-                "opens_at",
-                self.opens_at,
-                "the gate is a line wall, which LAMMPS's granular pair style cannot express",
-            )
-        return Evaporate(float(self.below), int(self.every))
 
     def checkpoint_state(self) -> dict[str, object]:
         return {"gate_open": self.gate_open}

@@ -8,7 +8,6 @@ import numpy as np
 
 from granflow import Segment, WallModel, WallSet
 from granflow.errors import SceneError
-from granflow.export.lammps_model import FrozenDiscs
 from granflow.params import Param, array_of, boolean, declare, positive_real
 
 MAX_WALL_DISCS = 1_000_000  # past this a scene's walls are a typo, not a hopper
@@ -68,9 +67,6 @@ class ParticleWall(WallModel):
             disc_diam=np.concatenate(diam),
             disc_friction=np.full(len(pos_all), 1.0 if self.friction else 0.0),
         )
-
-    def lammps(self, walls: WallSet) -> FrozenDiscs:
-        return FrozenDiscs(np.full(len(walls.disc_pos), bool(self.friction)))
 
 
 class LineWall(WallModel):
