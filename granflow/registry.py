@@ -16,7 +16,7 @@ def unfit(base: type, kind: str, name: str, entry: object) -> str | None:
     """Why ``entry`` cannot be the ``kind`` plugin ``name`` (it is no subclass of ``base``,
     or leaves out a method ``base`` declares abstract), in one line; None when it can."""
     if not (inspect.isclass(entry) and issubclass(entry, base)):
-        what = f"{_path(entry)}" if inspect.isclass(entry) else repr(entry)
+        what = _path(entry) if inspect.isclass(entry) else repr(entry)
         return f"{kind} {name!r} = {what} is not a subclass of granflow.{base.__name__}"
     if inspect.isabstract(entry):
         missing = ", ".join(sorted(entry.__abstractmethods__))
