@@ -1,11 +1,14 @@
 """The base classes the five kinds of plugin implement.
 
-Every built-in and every user plugin subclasses one of these and is
-published by a hook in ``granflow.hookspec``. Hot-path methods receive whole arrays.
+Every built-in and every user plugin subclasses one of these and is published by a hook in
+``granflow.hookspec``; the plugin manager refuses a class that does not. They are abstract:
+what a plugin must implement is an ``abstractmethod``, so a class that leaves one out cannot
+be instantiated; everything else has a default. Hot-path methods receive whole arrays.
 """
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -17,23 +20,27 @@ from .triggers import Trigger
 if TYPE_CHECKING:
     from .contacts import ContactBatch
     from .events import Event
-    from .export.lammps_model import Evaporate, FrozenDiscs, LammpsContact
     from .simulation import Simulation
     from .state import ParticleState
 
 PHASES = ("normal", "normal_cap", "tangential", "tangential_cap")
 
 
-class ForceLaw:
+class ForceLaw(ABC):
     """Adds scalar forces into ``contacts.fn`` (normal, repulsive > 0) and ``contacts.ft``.
+
+    A law writes into these two arrays in place (``contacts.fn += f``, or a ufunc with
+    ``out=contacts.ft``) and never replaces them: they are the group's own arrays, shared with
+    the threads' chunks and the scatter, and assigning another array to one raises, stopping
+    the run with an error naming the law.
 
     ``phase`` orders laws: "normal" laws run first, then "normal_cap" (laws that bound the
     normal force the others added), "tangential", and "tangential_cap" (such as a Coulomb
     criterion); within a phase, in the scene's order. ``history`` names
     per-contact columns the law needs; the engine allocates them only if some law asks.
     The fields are in the group's precision (``contacts.real``: float32 where the scene sets
-    ``numerics.dtype``); ``contacts.scratch`` gives work arrays in it, and results a law puts
-    in arrays of its own are taken in it after the last law.
+    ``numerics.dtype``); ``contacts.scratch`` gives work arrays in it, and double values a law
+    adds (``contacts.fn += x64``) are rounded to it as they are added.
 
     ``passive`` says that the law only stores energy in repulsive contacts (a spring) or takes
     it away (a dashpot, friction): the in-run energy check (``granflow.energy``) assumes it of
@@ -45,8 +52,9 @@ class ForceLaw:
     history: ClassVar[tuple[str, ...]] = ()
     passive: ClassVar[bool] = False
 
+    @abstractmethod
     def add_forces(self, contacts: ContactBatch) -> None:
-        raise NotImplementedError
+        """Add this law's forces on every contact of the batch into its ``fn`` and ``ft``."""
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float] | None:
         """(collision time, peak stiffness dF/dxi) of a head-on impact, for the pre-flight
@@ -56,10 +64,6 @@ class ForceLaw:
     def damping_rate(self) -> float:
         """Largest velocity-damping rate (1/s) the law adds; explicit schemes need it small."""
         return 0.0
-
-    def lammps(self) -> LammpsContact | None:
-        """This law's share of a LAMMPS ``pair_style granular`` model; None: it has none."""
-        return None
 
 
 @dataclass(frozen=True)
@@ -88,18 +92,16 @@ class WallSet:
     seg_friction: np.ndarray = field(default_factory=lambda: np.empty(0))
 
 
-class WallModel:
+class WallModel(ABC):
     """Turns wall segments into fixed geometry the contact search indexes once."""
 
+    @abstractmethod
     def build(self, segments: Sequence[Segment], rng: np.random.Generator, d0: float) -> WallSet:
-        raise NotImplementedError
-
-    def lammps(self, walls: WallSet) -> FrozenDiscs | None:
-        """``walls`` (as this model built them) as LAMMPS atoms; None: no LAMMPS equivalent."""
-        return None
+        """The fixed discs and/or exact segments of ``segments`` (``d0``: the scene's diameter;
+        every random draw from ``rng``)."""
 
 
-class Integrator:
+class Integrator(ABC):
     """Advances positions and velocities around one force evaluation.
 
     ``before_forces`` must leave in ``state.vel`` the velocity the forces should see (the
@@ -115,11 +117,14 @@ class Integrator:
     def bind(self, state: ParticleState, dt: float) -> None:
         """Allocate any extra per-particle columns (``state.add_column``)."""
 
+    @abstractmethod
     def before_forces(self, state: ParticleState, dt: float) -> None:
-        raise NotImplementedError
+        """The part of the step before the forces: leaves in ``state.vel`` the velocity the
+        forces see."""
 
+    @abstractmethod
     def after_forces(self, state: ParticleState, dt: float) -> None:
-        raise NotImplementedError
+        """The rest of the step, from the accelerations in ``state.acc``."""
 
     def checkpoint_state(self) -> dict[str, Any]:
         """Scalars a checkpoint must keep (per-particle data belongs in state columns)."""
@@ -128,12 +133,8 @@ class Integrator:
     def restore_state(self, saved: dict[str, Any]) -> None:
         """Inverse of ``checkpoint_state``."""
 
-    def lammps(self) -> str | None:
-        """Style of the LAMMPS fix that integrates as this does ("nve"); None: there is none."""
-        return None
 
-
-class Source:
+class Source(ABC):
     """Inserts or removes particles (sources and sinks) at the steps its trigger names."""
 
     trigger: Trigger | None = None
@@ -141,8 +142,10 @@ class Source:
     def bind(self, simulation: Simulation) -> None:
         """Called once when the simulation is built."""
 
+    @abstractmethod
     def apply(self, simulation: Simulation) -> None:
-        """Called at each step the trigger fires."""
+        """Called at each step the trigger fires: insert through ``simulation.insert``,
+        remove through ``simulation.discharge``."""
 
     def on_event(self, simulation: Simulation, event: Event) -> None:
         """Called for every event of the run."""
@@ -154,13 +157,12 @@ class Source:
     def restore_state(self, saved: dict[str, Any]) -> None:
         """Inverse of ``checkpoint_state``."""
 
-    def lammps(self) -> Evaporate | None:
-        """This sink as a LAMMPS deletion of fallen particles; None: no LAMMPS equivalent."""
-        return None
 
+class Observer(ABC):
+    """Reads the run at the steps its trigger names and at its events; never changes it.
 
-class Observer:
-    """Reads the run at the steps its trigger names and at its events; never changes it."""
+    Every callback has a default that does nothing: an observer overrides the ones it needs
+    (``observe`` with a ``trigger``, ``on_event``, ``end``, ...), so none is abstract."""
 
     trigger: Trigger | None = None
 

@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import abc
 import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
+from granflow_builtins.forces import Hooke
 
 import granflow
+import granflow.cli
 from granflow.errors import PluginError
-from granflow.plugins import PluginManager
+from granflow.plugins import KINDS, PLUGIN_SECTIONS, PluginManager
+from granflow.study.plan import check_plugins
 
 STICTION = """
 import granflow
@@ -86,27 +90,96 @@ def test_a_user_plugin_is_found_through_its_entry_point(
     assert np.all(sim.pairs.ft[sim.pairs.touch] == -2.0)
 
 
-def test_a_misspelled_hook_is_caught_at_registration() -> None:
+HOOKS = (
+    "granflow_force_laws, granflow_integrators, granflow_lammps_mappings, granflow_observers, "
+    "granflow_recorders, granflow_sources, granflow_wall_models"
+)
+
+
+@pytest.mark.parametrize("optional", [False, True])
+def test_a_misspelled_hook_is_caught_at_registration(optional: bool) -> None:
+    """Even one marked optional: granflow's specs are all in one module, so a hook without a
+    spec is a misspelling."""
+
     class Typo:
-        @granflow.hookimpl
+        @granflow.hookimpl(optionalhook=optional)
         def granflow_force_lawz(self) -> dict:
             return {}
 
     manager = PluginManager()
-    with pytest.raises(PluginError, match="granflow_force_lawz"):
-        manager.register(Typo())
+    with pytest.raises(PluginError) as err:
+        manager.register(Typo(), name="typo")
+    assert (
+        str(err.value)
+        == f"plugin typo: granflow_force_lawz: no such granflow hook (the hooks: {HOOKS})"
+    )
+    assert "typo" not in dict(manager.pm.list_name_plugin())
+
+
+def test_every_hook_granflow_calls_has_a_spec() -> None:
+    hooks = PluginManager().hook
+    assert all(getattr(hooks, kind.hook).has_spec() for kind in KINDS.values())
+
+
+def test_an_argument_the_spec_lacks_is_refused_at_registration() -> None:
+    class TakesTheScene:
+        @granflow.hookimpl
+        def granflow_force_laws(self, scene) -> dict:  # noqa: ANN001
+            return {}
+
+    manager = PluginManager()
+    with pytest.raises(PluginError) as err:
+        manager.register(TakesTheScene(), name="takes-the-scene")
+    message = str(err.value)
+    assert message.startswith("plugin takes-the-scene: hook 'granflow_force_laws'")
+    assert "{'scene'} are declared in the hookimpl but can not be found in the hookspec" in message
+    assert "\n" not in message
+    assert "takes-the-scene" not in dict(manager.pm.list_name_plugin())
+
+
+def test_a_hook_function_not_marked_as_one_is_refused() -> None:
+    """pluggy passes over a function without the marker: the plugin would lose it silently."""
+
+    class Unmarked:
+        @granflow.hookimpl
+        def granflow_sources(self) -> dict:
+            return {}
+
+        def granflow_force_laws(self) -> dict:
+            return {"stiction": Hooke}
+
+    with pytest.raises(PluginError) as err:
+        PluginManager().register(Unmarked())
+    assert str(err.value) == "plugin Unmarked: granflow_force_laws: not marked @granflow.hookimpl"
+
+
+def test_an_entry_point_whose_hook_takes_an_argument_is_broken(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    source = PLUGIN_SOURCE.replace("def granflow_force_laws():", "def granflow_force_laws(dt):")
+    install_fake_distribution(tmp_path, "gf_takes_dt", source)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    (problem,) = manager.broken.values()
+    assert problem.startswith("hook 'granflow_force_laws'; hookimpl definition:")
+    assert "{'dt'} are declared in the hookimpl but can not be found in the hookspec" in problem
+    assert "stiction" not in manager.registry("force_law")
 
 
 def test_a_name_provided_twice_is_refused() -> None:
     class Again:
         @granflow.hookimpl
         def granflow_force_laws(self) -> dict:
-            return {"hertz": object}
+            return {"hertz": Hooke}
 
     manager = PluginManager()
     manager.register(Again(), name="again")
-    with pytest.raises(PluginError, match="hertz"):
+    with pytest.raises(PluginError) as err:
         manager.registry("force_law")
+    # in registration order, as granflow.hookspec says: the entry points, then by hand
+    assert str(err.value) == (
+        "force_law 'hertz' is provided by both builtins = granflow_builtins and again"
+    )
 
 
 def test_observers_are_the_one_channel_for_watching_a_run() -> None:
@@ -172,7 +245,7 @@ def test_a_failed_registration_leaves_the_manager_usable() -> None:
     class Fine:
         @granflow.hookimpl
         def granflow_force_laws(self) -> dict:
-            return {"fine": object}
+            return {"fine": Hooke}
 
     manager = PluginManager()
     with pytest.raises(PluginError):
@@ -199,9 +272,157 @@ def test_a_second_plugin_of_the_same_name_is_refused_and_takes_nothing_from_the_
     class Again:
         @granflow.hookimpl
         def granflow_force_laws(self) -> dict:
-            return {"stiction": object}
+            return {"stiction": Hooke}
 
     manager.register(Again(), name="again")
     with pytest.raises(PluginError, match="stiction") as twice:
         manager.registry("force_law")
     assert winner in str(twice.value) and refused not in str(twice.value)
+
+
+@pytest.mark.parametrize("kind", [kind for kind, spec in KINDS.items() if spec.section])
+def test_every_kind_a_scene_names_is_read_from_the_one_table(kind: str) -> None:
+    """The scene and a study's plan know a kind's section from ``KINDS`` alone: a table of
+    an unknown plugin of that kind is refused before any run, naming its field."""
+    spec = KINDS[kind]
+    if spec.key is None:
+        field, override = f"{spec.section}.nowhere", {f"{spec.section}.nowhere": {}}
+    else:
+        field, override = spec.section, {f"{spec.section}.{spec.key}": "nowhere"}
+    scene = granflow.load_scene("two_discs").with_overrides(**override)
+    with pytest.raises(granflow.SceneError) as err:
+        check_plugins(scene, PluginManager(), set())
+    assert err.value.field == field
+    assert err.value.reason.startswith(f"unknown {kind.replace('_', ' ')} (known: ")
+
+
+@pytest.mark.parametrize("section", PLUGIN_SECTIONS)
+def test_a_plugin_section_holds_tables(section: str) -> None:
+    with pytest.raises(granflow.SceneError) as err:
+        granflow.load_scene("two_discs", [f"{section}.x=1"])
+    assert err.value.field == f"{section}.x"
+
+
+@pytest.mark.parametrize(
+    ("base", "required"),
+    [
+        (granflow.ForceLaw, {"add_forces"}),
+        (granflow.WallModel, {"build"}),
+        (granflow.Integrator, {"before_forces", "after_forces"}),
+        (granflow.Source, {"apply"}),
+        (granflow.Observer, set()),  # every callback of an observer is optional
+    ],
+)
+def test_the_base_classes_are_abstract_in_what_a_plugin_must_implement(
+    base: type, required: set[str]
+) -> None:
+    assert issubclass(base, abc.ABC)
+    assert base.__abstractmethods__ == required
+    incomplete = type("Incomplete", (base,), {})
+    if required:
+        with pytest.raises(TypeError, match="abstract"):
+            incomplete()
+    else:
+        incomplete()
+
+
+class NotALaw:
+    """Has a force law's methods, but is no ``granflow.ForceLaw``."""
+
+    phase = "normal"
+    history = ()
+    passive = True
+
+    def add_forces(self, contacts: granflow.ContactBatch) -> None:
+        pass
+
+
+class ProvidesNotALaw:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict:
+        return {"hooke_too": Hooke, "not_a_law": NotALaw}
+
+
+def test_a_class_that_does_not_subclass_its_base_is_refused_at_registration() -> None:
+    manager = PluginManager()
+    with pytest.raises(PluginError) as err:
+        manager.register(ProvidesNotALaw(), name="odd")
+    message = str(err.value)
+    assert message == (
+        "plugin odd: force_law 'not_a_law' = test_plugins.NotALaw is not a subclass of "
+        "granflow.ForceLaw"
+    )
+    assert "hooke_too" not in manager.registry("force_law")  # nothing of it is left behind
+
+
+NOT_A_LAW_SOURCE = """
+import granflow
+
+class NotALaw:
+    def add_forces(self, contacts):
+        pass
+
+@granflow.hookimpl
+def granflow_force_laws():
+    return {"not_a_law": NotALaw}
+"""
+
+
+def test_an_entry_point_with_such_a_class_is_broken_warned_of_and_named_by_a_scene(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    install_fake_distribution(tmp_path, "gf_not_a_law", NOT_A_LAW_SOURCE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    manager = PluginManager()
+    reason = "force_law 'not_a_law' = gf_not_a_law.NotALaw is not a subclass of granflow.ForceLaw"
+    assert manager.broken == {"gf_not_a_law = gf_not_a_law": reason}
+    scene = granflow.load_scene("two_discs", ["forces.not_a_law.k=1"])
+    with pytest.raises(granflow.SceneError) as err:
+        granflow.Simulation(scene, plugins=manager)
+    assert err.value.field == "forces.not_a_law"
+    assert f"gf_not_a_law = gf_not_a_law ({reason})" in str(err.value)
+    monkeypatch.setattr(granflow.plugins, "default_manager", lambda: manager)
+    monkeypatch.setattr(granflow.cli, "default_manager", lambda: manager)
+    assert granflow.cli.main(["plugins"]) == 0
+    (warning,) = capsys.readouterr().err.splitlines()
+    assert warning == f"granflow: warning: plugin gf_not_a_law = gf_not_a_law: {reason}"
+
+
+class RefersToNotALaw:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict:
+        return {"not_a_law": "test_plugins:NotALaw", "hooke_ref": "granflow_builtins.forces:Hooke"}
+
+
+def test_a_reference_to_such_a_class_is_refused_when_a_scene_asks_for_it() -> None:
+    manager = PluginManager()
+    manager.register(RefersToNotALaw(), name="refs")
+    registry = manager.registry("force_law")
+    assert "not_a_law" in registry and "not_a_law" not in registry.loadable()
+    assert registry["hooke_ref"] is Hooke
+    reason = "force_law 'not_a_law' = test_plugins.NotALaw is not a subclass of granflow.ForceLaw"
+    assert manager.broken == {"refs": reason}
+    scene = granflow.load_scene("two_discs", ["forces.not_a_law.k=1"])
+    with pytest.raises(granflow.SceneError) as err:
+        granflow.Simulation(scene, plugins=manager)
+    assert err.value.field == "forces.not_a_law"
+    assert err.value.reason == f"plugin refs: {reason}"
+
+
+class HalfALaw(granflow.ForceLaw):
+    """A force law without ``add_forces``."""
+
+
+class ProvidesHalfALaw:
+    @granflow.hookimpl
+    def granflow_force_laws(self) -> dict:
+        return {"half": HalfALaw}
+
+
+def test_a_class_that_leaves_out_what_it_must_implement_is_refused_at_registration() -> None:
+    with pytest.raises(PluginError) as err:
+        PluginManager().register(ProvidesHalfALaw())
+    assert str(err.value) == (
+        "plugin ProvidesHalfALaw: force_law 'half' = test_plugins.HalfALaw does not implement "
+        "add_forces (abstract in granflow.ForceLaw)"
+    )

@@ -2,7 +2,9 @@
 
 Conventions (see ``granflow.ContactBatch``): ``fn`` is the normal force on particle i
 pushing it away from its partner (repulsive > 0); ``ft`` is the tangential force on i along
-t = i n; xi is the overlap; vn, vt the normal and tangential parts of v_i - v_j.
+t = i n; xi is the overlap; vn, vt the normal and tangential parts of v_i - v_j. The laws
+write into ``fn`` and ``ft`` in place, as ufuncs with ``out=`` (``np.add(c.fn, f, out=c.fn)``
+is ``c.fn += f`` without assigning the attribute back: one call less a step).
 """
 
 from __future__ import annotations
@@ -10,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 
 from granflow import ContactBatch, ForceLaw
-from granflow.export.lammps_model import LammpsContact, NormalModel, TangentialSpring
 from granflow.params import Param, boolean, declare, non_negative_real, positive_real
 
 HERTZ_TIME = 3.2181  # head-on Hertz contact time is 3.2181 (m_eff / Y)^(2/5) v^(-1/5)
@@ -30,15 +31,12 @@ class Hertz(ForceLaw):
         f = np.sqrt(c.xi, out=c.scratch("hertz"))  # Y (xi sqrt(xi)), in place
         f *= c.xi
         f *= self.Y
-        c.fn += f
+        np.add(c.fn, f, out=c.fn)
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         t_c = HERTZ_TIME * (m_eff / self.Y) ** 0.4 * speed**-0.2
         xi_max = (1.25 * m_eff * speed**2 / self.Y) ** 0.4
         return t_c, 1.5 * self.Y * np.sqrt(xi_max)
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(normal=NormalModel("hertz", float(self.Y), "Y"))
 
 
 class Hooke(ForceLaw):
@@ -53,13 +51,10 @@ class Hooke(ForceLaw):
         self.k = k
 
     def add_forces(self, c: ContactBatch) -> None:
-        c.fn += np.multiply(c.xi, self.k, out=c.scratch("hooke"))
+        np.add(c.fn, np.multiply(c.xi, self.k, out=c.scratch("hooke")), out=c.fn)
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         return np.pi * np.sqrt(m_eff / self.k), self.k
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(normal=NormalModel("hooke", float(self.k), "k"))
 
 
 class NormalDashpot(ForceLaw):
@@ -86,15 +81,12 @@ class NormalDashpot(ForceLaw):
     def add_forces(self, c: ContactBatch) -> None:
         f = np.multiply(c.m_touch, c.vn, out=c.scratch("normal_dashpot"))
         f *= self.gamma
-        c.fn += f
+        np.add(c.fn, f, out=c.fn)
         if self.clip:
             np.maximum(c.fn, 0.0, out=c.fn)
 
     def damping_rate(self) -> float:
         return self.gamma
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(damping=float(self.gamma), limit_damping=bool(self.clip))
 
 
 class ViscousShear(ForceLaw):
@@ -110,13 +102,10 @@ class ViscousShear(ForceLaw):
     def add_forces(self, c: ContactBatch) -> None:
         f = np.multiply(c.m_touch, c.vt, out=c.scratch("viscous_shear"))
         f *= self.gamma_s
-        c.ft -= f
+        np.subtract(c.ft, f, out=c.ft)
 
     def damping_rate(self) -> float:
         return self.gamma_s
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(tangential_damping=float(self.gamma_s))
 
 
 class Cundall(ForceLaw):
@@ -157,12 +146,9 @@ class Cundall(ForceLaw):
         # where the cap bit, the spring takes the length that gives the capped force; elsewhere
         # this gives back the same length (to rounding)
         np.divide(np.subtract(others, total, out=work), self.k_s, out=spring)
-        c.ft = total
+        np.copyto(others, total)  # the total replaces the others' share in c.ft
 
     def collision_scales(self, m_eff: float, speed: float) -> tuple[float, float]:
         """The spring's own period and stiffness: a tangential oscillation an explicit
         scheme must resolve too (far slower than the normal contact's at the paper's k_s)."""
         return np.pi * np.sqrt(m_eff / self.k_s), self.k_s
-
-    def lammps(self) -> LammpsContact:
-        return LammpsContact(spring=TangentialSpring(float(self.k_s), float(self.mu)))
