@@ -382,7 +382,9 @@ def test_an_entry_point_with_such_a_class_is_broken_warned_of_and_named_by_a_sce
     assert err.value.field == "forces.not_a_law"
     assert f"gf_not_a_law = gf_not_a_law ({reason})" in str(err.value)
     monkeypatch.setattr(granflow.plugins, "default_manager", lambda: manager)
-    monkeypatch.setattr(granflow.cli, "default_manager", lambda: manager)
+    import granflow.cli.plugins as plugins_command  # the command's module, as main loads it
+
+    monkeypatch.setattr(plugins_command, "default_manager", lambda: manager)
     assert granflow.cli.main(["plugins"]) == 0
     (warning,) = capsys.readouterr().err.splitlines()
     assert warning == f"granflow: warning: plugin gf_not_a_law = gf_not_a_law: {reason}"
