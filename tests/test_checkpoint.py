@@ -49,3 +49,29 @@ def test_resuming_from_the_final_checkpoint_counts_one_run_end() -> None:
     again.finish()
     assert again.event_counts["run_ended"] == 1
     assert again.event_counts["run_started"] == 1
+
+
+def _refuse(what: str):
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError(f"a resume {what}")
+
+    return refuse
+
+
+@pytest.mark.parametrize("placement", ["random", "lattice"])
+def test_a_resume_places_no_particles(monkeypatch: pytest.MonkeyPatch, placement: str) -> None:
+    """A resume takes the particles from the checkpoint and places none first (pile_100k
+    would place 100,000 only to overwrite them), yet continues bit for bit."""
+    overrides = ["scene.steps=300"]
+    if placement == "lattice":
+        overrides += ['particles.placement="lattice"', "particles.count=120"]
+    scene = granflow.load_scene("small_hopper", overrides)
+    straight = granflow.Simulation(scene)
+    straight.run()
+    blob = straight.checkpoint()
+    straight.run(200)
+    monkeypatch.setattr(granflow.build, "random_positions", _refuse("placed particles"))
+    monkeypatch.setattr(granflow.build, "lattice_positions", _refuse("placed a lattice"))
+    resumed = granflow.Simulation.from_checkpoint(blob)
+    resumed.run(200)
+    assert resumed.state_sha256() == straight.state_sha256()
