@@ -201,7 +201,7 @@ def total_energy(sim: granflow.Simulation) -> float:
     """Kinetic energy plus the Hertz energy 2/5 Y xi^(5/2) of every contact."""
     s = sim.state
     energy = 0.5 * float(np.sum(s.mass * np.abs(s.vel) ** 2))
-    for group in sim.contact_groups:
+    for group in sim.engine.contact_groups:
         if group.size:
             energy += 0.4 * Y * float(np.sum(group.xi.astype(float) ** 2.5))
     return energy

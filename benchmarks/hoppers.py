@@ -550,7 +550,7 @@ def measured_steps(n: int) -> tuple[int, int]:
 
 def contacts_touching(sim: granflow.Simulation) -> int:
     """Contacts now touching, over every contact group."""
-    return sum(int(np.count_nonzero(g.touch)) for g in sim.contact_groups if g.size)
+    return sum(int(np.count_nonzero(g.touch)) for g in sim.engine.contact_groups if g.size)
 
 
 class StepTimer:
@@ -566,12 +566,12 @@ class StepTimer:
 
     def __call__(self) -> None:
         sim = self.sim
-        alive, rebuilds = sim.state.n_alive, sim.neighbours.rebuilds
+        alive, rebuilds = sim.state.n_alive, sim.engine.neighbours.rebuilds
         tick = time.perf_counter()
         sim.run(self.steps)
         self.seconds += time.perf_counter() - tick
         self.particle_steps += self.steps * alive
-        self.rebuilds += sim.neighbours.rebuilds - rebuilds
+        self.rebuilds += sim.engine.neighbours.rebuilds - rebuilds
 
     def info(self) -> dict[str, Any]:
         """The measured rate and what it was measured on."""
@@ -583,7 +583,7 @@ class StepTimer:
             "rebuilds_while_measured": self.rebuilds,
             "particles_alive": self.sim.state.n_alive,
             "contacts_touching": contacts_touching(self.sim),
-            "pair_candidates": self.sim.pairs.size,
+            "pair_candidates": self.sim.engine.pairs.size,
         }
 
 

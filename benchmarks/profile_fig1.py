@@ -72,21 +72,24 @@ def instrument(sim: granflow.Simulation) -> None:
         (contacts.ContactBatch, "forces_on_particles", "friction switches and scatter"),
     ):
         setattr(cls, name, timed(label, getattr(cls, name)))
-    for name, label in (
-        ("_check_stability", "sources, observers, checks"),
-        ("_advance", "loop and bookkeeping"),
-        ("_service", "sources, observers, checks"),
-        ("_compute_forces", "force assembly (sum, F / m + g)"),
+    run = sim._run  # the run that drives the engine
+    for owner, name, label in (
+        (run.checks, "check", "sources, observers, checks"),
+        (sim.engine, "advance", "loop and bookkeeping"),
+        (run, "_service", "sources, observers, checks"),
+        (sim.engine, "_compute_forces", "force assembly (sum, F / m + g)"),
     ):
-        setattr(sim, name, timed(label, getattr(sim, name)))
+        setattr(owner, name, timed(label, getattr(owner, name)))
     for name in ("needs_rebuild", "rebuild"):
         setattr(
-            sim.neighbours, name, timed("rebuild check / compaction", getattr(sim.neighbours, name))
+            sim.engine.neighbours,
+            name,
+            timed("rebuild check / compaction", getattr(sim.engine.neighbours, name)),
         )
     sim.state.compact = timed("rebuild check / compaction", sim.state.compact)
-    for law in sim.force_laws:
+    for law in sim.engine.force_laws:
         law.add_forces = timed(f"force law: {type(law).__name__}", law.add_forces)
-    integ = sim.integrator
+    integ = sim.engine.integrator
     integ.before_forces = timed("integration", integ.before_forces)
     integ.after_forces = timed("integration", integ.after_forces)
 

@@ -185,7 +185,7 @@ def census(
     seconds = time.perf_counter() - tick
     n = sim.state.n_alive
     with counting(sim.state):
-        sim.neighbours.invalidate()  # a rebuild now builds the lists from Counted arrays
+        sim.engine.neighbours.invalidate()  # a rebuild now builds the lists from Counted arrays
         sim.run(1)
         CALLS.clear()
         TOTALS.clear()
@@ -193,8 +193,8 @@ def census(
     return {
         "scene": name,
         "particles": n,
-        "contacts": int(sim.pairs.size),
-        "touching": int(np.count_nonzero(sim.pairs.touch)),
+        "contacts": int(sim.engine.pairs.size),
+        "touching": int(np.count_nonzero(sim.engine.pairs.touch)),
         "steps": steps,
         "calls": {k: v / steps for k, v in CALLS.most_common()},
         "calls per step": sum(CALLS.values()) / steps,

@@ -34,4 +34,4 @@ def test_force_model_step_cost(benchmark: Any, model: str, state: str, n: int) -
     info = hoppers.bench_run(benchmark, sim, n)
     benchmark.extra_info.update(pile.info(), model=model, integrator="velocity_verlet", dt=2e-4)
     assert info["measured_particle_steps"] > 0
-    assert [type(law).__name__ for law in sim.force_laws]  # the model was built
+    assert [type(law).__name__ for law in sim.engine.force_laws]  # the model was built

@@ -35,7 +35,9 @@ def _timed(benchmark: Any, sim: granflow.Simulation, warmup: int, steps: int) ->
     sim.run(warmup)
     benchmark.pedantic(sim.run, args=(steps,), rounds=3, iterations=1)
     n = sim.state.n_alive
-    benchmark.extra_info.update(particles=n, contacts=int(sim.pairs.size), steps_per_round=steps)
+    benchmark.extra_info.update(
+        particles=n, contacts=int(sim.engine.pairs.size), steps_per_round=steps
+    )
     if benchmark.stats is not None:  # None under --benchmark-disable
         benchmark.extra_info["particle_steps_per_s"] = n * steps / benchmark.stats.stats.min
 

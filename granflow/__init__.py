@@ -24,6 +24,7 @@ from .interfaces import (  # noqa: E402
 from .plugins import PluginManager, default_manager  # noqa: E402
 from .scene import Scene  # noqa: E402
 from .simulation import Simulation  # noqa: E402
+from .system import System  # noqa: E402
 from .triggers import After, And, At, Or, Periodic  # noqa: E402
 
 
@@ -60,6 +61,7 @@ __all__ = [
     "Segment",
     "Simulation",
     "Source",
+    "System",
     "WallModel",
     "WallSet",
     "__version__",

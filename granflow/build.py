@@ -1,10 +1,11 @@
-"""Building a run from a scene: pure functions from a ``Scene`` and its random generator to
-the walls, the particle state and the plugins the step loop uses.
+"""Building a run's parts from a scene: pure functions from a ``Scene`` and its random
+generator to the walls, the particle state and the plugins.
 
-``build`` is the one entry point (the shape of HOOMD-blue's ``create_state_from_snapshot``);
-the step loop (``granflow.simulation``) receives what it returns and builds nothing itself.
-Every random draw goes through the generator in a fixed order (walls, then diameters, then
-placement), so the same scene and seed build the same run.
+``granflow.system.System`` puts the walls and particles together (the shape of HOOMD-blue's
+``create_state_from_snapshot``), ``granflow.engine.Engine`` the force laws and the integrator,
+``granflow.operations.Operations`` the sources, controllers and observers; nothing else in the
+core builds anything. Every random draw goes through the generator in a fixed order (walls,
+then diameters, then placement), so the same scene and seed build the same run.
 """
 
 from __future__ import annotations
@@ -12,57 +13,19 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from . import overlaps
 from .errors import SceneError
 from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_lattice, place_random, segment_gap
-from .interfaces import PHASES, ForceLaw, Integrator, Observer, Segment, Source, WallSet
+from .interfaces import PHASES, ForceLaw, Integrator, Segment, WallSet
 from .plugins import PluginManager
 from .scene import Scene
 from .state import ParticleState
 
 PLACEMENT_TIME_LIMIT = 300.0  # seconds: a scene that places slower is refused, not waited on
-
-
-@dataclass
-class Built:
-    """Everything a scene builds: geometry, particles and plugin instances."""
-
-    hopper: Hopper | None
-    walls: WallSet
-    outlet_gap: float | None
-    state: ParticleState
-    mean_diameter: float
-    force_laws: list[ForceLaw]
-    integrator: Integrator
-    sources: list[Source]
-    observers: list[Observer]
-
-
-def build(
-    scene: Scene,
-    plugins: PluginManager,
-    rng: np.random.Generator,
-    placing: Callable[[int, int], None] | None = None,
-    check_start: bool = True,
-) -> Built:
-    """Walls, particles (placed at random where the scene says so) and plugins of ``scene``;
-    ``placing(placed, total)`` hears of a long placement's progress. ``check_start`` checks
-    the overlaps explicit particles start with (a resumed run does not start at step 0)."""
-    hopper = Hopper.of(scene.data.get("hopper"))
-    walls = build_walls(scene, wall_segments(scene, hopper), plugins, rng)
-    state, mean_diameter = build_particles(scene, hopper, walls, rng, placing, check_start)
-    force_laws = create_force_laws(scene, plugins)
-    integrator = create_integrator(scene, plugins)
-    sources = _create_all(plugins, "source", scene.table("sources"))
-    observers = _create_all(plugins, "observer", scene.table("observers"))
-    gap = measure_outlet_gap(hopper, walls)
-    return Built(
-        hopper, walls, gap, state, mean_diameter, force_laws, integrator, sources, observers
-    )
 
 
 # -- walls --------------------------------------------------------------------------------
@@ -154,20 +117,18 @@ def build_particles(
     walls: WallSet,
     rng: np.random.Generator,
     placing: Callable[[int, int], None] | None = None,
-    check_start: bool = True,
 ) -> tuple[ParticleState, float]:
-    """The particle state (explicit positions, or ``count`` placed at random at rest) and
-    the particles' mean diameter; explicit particles that overlap are refused unless
-    ``particles.start_overlap`` allows it (``check_start``)."""
+    """The particle state at step 0 (explicit positions, or ``count`` placed at random at
+    rest, or on a lattice) and the particles' mean diameter; explicit particles that overlap
+    are refused unless ``particles.start_overlap`` allows it."""
     p = scene.table("particles")
     if "positions" in p:
         pos = np.array([complex(*xy) for xy in p["positions"]], np.complex128)
         vel = np.array([complex(*v) for v in p.get("velocities", [[0, 0]] * len(pos))])
         diam = np.asarray(p.get("diameters", [scene.d0] * len(pos)), float)
-        if check_start:
-            max_overlap = float(scene.table("stability")["max_overlap"])
-            overlaps.check_start(p, pos, diam, walls, max_overlap)
-            warn_outside(hopper, pos, p["positions"])
+        max_overlap = float(scene.table("stability")["max_overlap"])
+        overlaps.check_start(p, pos, diam, walls, max_overlap)
+        warn_outside(hopper, pos, p["positions"])
     elif p.get("placement") == "lattice":
         warn_truncation(scene)
         diam = draw_diameters(scene, rng, p["count"])
@@ -273,7 +234,7 @@ def random_positions(
 # -- plugins ------------------------------------------------------------------------------
 def create_force_laws(scene: Scene, plugins: PluginManager) -> list[ForceLaw]:
     """The scene's force laws, ordered by phase (scene order within a phase)."""
-    laws = _create_all(plugins, "force_law", scene.table("forces"), "forces")
+    laws = list(create_plugins(plugins, "force_law", scene.table("forces"), "forces").values())
     for law in laws:
         if law.phase not in PHASES:
             raise SceneError(
@@ -288,12 +249,11 @@ def create_integrator(scene: Scene, plugins: PluginManager) -> Integrator:
     return plugins.create("integrator", params.pop("name"), params, "integrator")
 
 
-def _create_all(
-    plugins: PluginManager, kind: str, tables: dict, section: str | None = None
-) -> list:
-    """One plugin of ``kind`` per ``[section.NAME]`` table, in the scene's order."""
-    section = section or f"{kind}s"
-    return [
-        plugins.create(kind, name, dict(params), f"{section}.{name}")
+def create_plugins(
+    plugins: PluginManager, kind: str, tables: dict[str, Any], section: str
+) -> dict[str, Any]:
+    """One plugin of ``kind`` per ``[section.NAME]`` table, by NAME, in the scene's order."""
+    return {
+        name: plugins.create(kind, name, dict(params), f"{section}.{name}")
         for name, params in tables.items()
-    ]
+    }

@@ -1,49 +1,60 @@
 """Checkpoints: everything a run needs to continue bit for bit, as one npz blob.
 
-A checkpoint holds the particle state (every column, parked particles included), the contact
-lists in their exact order with their history, the line walls present, the step, the RNG
-state, the counters of sources, sinks and the integrator, and the scene itself. Restoring
-rebuilds nothing that would change the order of floating-point sums, so a resumed run
-matches an uninterrupted one exactly.
+A checkpoint holds the particle state (every column, parked particles included) and the
+generator's state, the contact lists in their exact order with their history, the line walls
+present, the neighbour list's reference, the step, the events' counters and digest, what the
+stability checks have seen, the integrator's and the plugins' states, and the scene itself.
+Each part is what its owner hands over (``checkpoint_state``, ``to_arrays``, ``list_arrays``)
+under the owner's name; this module composes them and hands each back to its owner.
+Restoring rebuilds nothing that would change the order of floating-point sums, so a resumed
+run matches an uninterrupted one exactly.
 """
 
 from __future__ import annotations
 
 import io
 import json
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from .engine import Engine
 from .inputs import npz_arrays
+from .plugins import PluginManager
+from .run import Run
+from .scene import Scene
+from .system import System
 
-if TYPE_CHECKING:
-    from .contacts import ContactBatch
-    from .simulation import Simulation
-
-FORMAT = "granflow-checkpoint-2"  # 2: each owner's part under its name; the event log digest
+FORMAT = "granflow-checkpoint-3"  # 3: the system apart (no placement on resume), plugins by name
 
 
-def capture(sim: Simulation) -> bytes:
-    """Serialise ``sim`` after its last completed step, asking each owner for its state."""
-    run_meta, run_arrays = sim.checkpoint_state()
-    neighbours_meta, neighbours_arrays = sim.neighbours.checkpoint_state()
-    groups = _groups(sim)
+def capture(scene: Scene, system: System, engine: Engine, run: Run) -> bytes:
+    """Serialise a run after its last completed step, asking each owner for its part."""
+    system_meta, state_arrays = system.checkpoint_state()
+    engine_meta, engine_arrays = engine.checkpoint_state()
+    neighbours_meta, neighbours_arrays = engine.neighbours.checkpoint_state()
+    plugins_meta, plugins_arrays = run.operations.checkpoint_state()
+    groups = engine.groups_by_name()
     arrays = (
-        _prefixed("state.", sim.state.to_arrays())
-        | _prefixed("run.", run_arrays)
+        _prefixed("state.", state_arrays)
+        | _prefixed("engine.", engine_arrays)
         | _prefixed("neighbours.", neighbours_arrays)
+        | _prefixed("plugins.", plugins_arrays)
     )
     for name, group in groups.items():
         arrays |= _prefixed(f"group.{name}.", group.list_arrays())
     meta: dict[str, Any] = {
         "format": FORMAT,
-        "scene": sim.scene.data,
-        "run": run_meta,
+        "scene": scene.data,
+        "system": system_meta,
+        "engine": engine_meta,
         "neighbours": neighbours_meta,
         "groups": list(groups),
-        "integrator": sim.integrator.checkpoint_state(),
-        "sources": [source.checkpoint_state() for source in sim.sources],
+        "integrator": engine.integrator.checkpoint_state(),
+        "run": run.checkpoint_state(),
+        "events": run.events.checkpoint_state(),
+        "checks": run.checks.checkpoint_state(),
+        "plugins": plugins_meta,
     }
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
     buffer = io.BytesIO()
@@ -59,26 +70,35 @@ def read(blob: bytes) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     except (ValueError, KeyError) as exc:
         raise ValueError(f"not a granflow checkpoint: {exc}") from exc
     if meta.get("format") != FORMAT:
-        raise ValueError(f"not a granflow checkpoint (format {meta.get('format')!r})")
+        raise ValueError(
+            f"not a granflow checkpoint of this version (format {meta.get('format')!r}; "
+            f"this granflow reads {FORMAT!r})"
+        )
     return meta, arrays
 
 
-def restore(sim: Simulation, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
-    """Put a freshly built ``sim`` (same scene) into the checkpointed state: each owner
-    restores its own part, the contact lists after the line walls they index."""
-    sim.state.restore_arrays(_unprefixed("state.", arrays))
-    sim.restore_state(meta["run"], _unprefixed("run.", arrays))
-    groups = _groups(sim)
+def restore_system(
+    scene: Scene, plugins: PluginManager, meta: dict[str, Any], arrays: dict[str, np.ndarray]
+) -> System:
+    """The checkpoint's system, for a run of ``scene``: walls drawn again, particles as
+    saved, nothing placed."""
+    return System.restore(scene, plugins, meta["system"], _unprefixed("state.", arrays))
+
+
+def restore(engine: Engine, run: Run, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """Put a freshly made engine and run (on the restored system) into the checkpointed
+    state: each owner restores its own part, the contact lists after the line walls they
+    index."""
+    engine.restore_state(meta["engine"], _unprefixed("engine.", arrays))
+    groups = engine.groups_by_name()
     for name in meta["groups"]:
-        groups[name].restore_list(sim.state, _unprefixed(f"group.{name}.", arrays))
-    sim.neighbours.restore_state(meta["neighbours"], _unprefixed("neighbours.", arrays))
-    sim.integrator.restore_state(meta["integrator"])
-    for source, saved in zip(sim.sources, meta["sources"], strict=True):
-        source.restore_state(saved)
-
-
-def _groups(sim: Simulation) -> dict[str, ContactBatch]:
-    return {"pairs": sim.pairs} | ({"lines": sim.lines} if sim.lines is not None else {})
+        groups[name].restore_list(engine.state, _unprefixed(f"group.{name}.", arrays))
+    engine.neighbours.restore_state(meta["neighbours"], _unprefixed("neighbours.", arrays))
+    engine.integrator.restore_state(meta["integrator"])
+    run.restore_state(meta["run"])
+    run.events.restore_state(meta["events"])
+    run.checks.restore_state(meta["checks"])
+    run.operations.restore_state(meta["plugins"], _unprefixed("plugins.", arrays))
 
 
 def _prefixed(prefix: str, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -521,16 +521,15 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from .export import write_lammps
+    from .export import Exportable, write_lammps
 
     scene = Scene.load(args.scene, args.overrides)
     out = args.out if args.out is not None else default_folder("lammps", scene.name, "scene.name")
     check_writable_folder(out)
-    sim = Simulation(scene)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the exported run does its own checking
         script = write_lammps(
-            sim,
+            Exportable.build(scene),
             out,
             steps=args.steps,
             kn_tolerance=args.kn_tolerance,

@@ -1,7 +1,11 @@
-"""Discrete things that happen during a run, each with an id, a step and a time."""
+"""Discrete things that happen during a run, each with an id, a step and a time, and the
+run's log of them."""
 
 from __future__ import annotations
 
+import hashlib
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -12,6 +16,7 @@ DISCHARGED = "discharged"
 RUN_STARTED = "run_started"
 RUN_ENDED = "run_ended"
 RUN_STOPPED = "run_stopped"  # the run ended before its steps (Simulation.stop)
+LIFECYCLE = (RUN_STARTED, RUN_ENDED)  # counted afresh by each segment of a resumed run
 
 
 @dataclass(frozen=True)
@@ -36,3 +41,50 @@ class Event:
             "ids": self.ids.tolist(),
             **self.data,
         }
+
+
+def _ids(ids: np.ndarray | None) -> np.ndarray:
+    return np.empty(0, np.int64) if ids is None else np.asarray(ids, np.int64)
+
+
+class EventLog:
+    """The run's events: the next id, the counts by type (particles for insertions and
+    discharges, events for the rest), and ``digest``, a sha256 chained over the step and ids
+    of every insertion and discharge, which ``state_sha256`` covers. ``deliver`` hands each
+    event to the run's plugins."""
+
+    def __init__(self, deliver: Callable[[Event], None]) -> None:
+        self.next_id = 0
+        self.counts: Counter[str] = Counter()
+        self.digest = hashlib.sha256().hexdigest()
+        self._deliver = deliver
+
+    def emit(
+        self, kind: str, step: int, t: float, ids: np.ndarray | None, data: dict[str, Any]
+    ) -> Event:
+        """An event of the run, counted, logged and delivered."""
+        event = Event(self.next_id, kind, step, t, _ids(ids), data)
+        self.next_id += 1
+        self.counts[kind] += len(event.ids) if len(event.ids) else 1
+        if kind in (INSERTED, DISCHARGED):
+            link = f"{self.digest} {kind} {step} ".encode() + event.ids.tobytes()
+            self.digest = hashlib.sha256(link).hexdigest()
+        self._deliver(event)
+        return event
+
+    def note(self, kind: str, step: int, t: float, data: dict[str, Any]) -> Event:
+        """An event about the run rather than of it (a checkpoint written): delivered like
+        any other but without an id or a count, so recording a run changes none of its own."""
+        event = Event(None, kind, step, t, _ids(None), data)
+        self._deliver(event)
+        return event
+
+    def checkpoint_state(self) -> dict[str, Any]:
+        """The counters and the digest, as JSON-able fields."""
+        return {"counts": dict(self.counts), "next_id": self.next_id, "digest": self.digest}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        """Inverse of ``checkpoint_state``; the run's start and end are counted afresh."""
+        self.counts.update({k: v for k, v in saved["counts"].items() if k not in LIFECYCLE})
+        self.next_id = int(saved["next_id"])
+        self.digest = str(saved["digest"])

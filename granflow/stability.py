@@ -1,5 +1,5 @@
 """The pre-flight stability estimate (the in-run checks for NaN, overlap, runaway energy and
-speed are ``Simulation._check_stability``, the energy budget ``granflow.energy``).
+speed are ``granflow.checks``, the energy budget ``granflow.energy``).
 
 Before a run the force laws report the collision time and peak stiffness of a head-on
 impact at the scene's characteristic speed (free fall over its height, or its fastest

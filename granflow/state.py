@@ -166,22 +166,25 @@ class ParticleState:
             arrays[f"column.{name}"] = buf[:n].copy()
         return arrays
 
-    def restore_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        """Inverse of ``to_arrays`` on a state built for the same scene."""
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> ParticleState:
+        """The state ``to_arrays`` saved (walls, particles, every column), with room for a
+        quarter more particles: nothing is placed or drawn to make it."""
         n, next_id, w = (int(v) for v in arrays["counters"])
-        if w != self.n_walls:
-            raise ValueError(f"checkpoint has {w} wall discs, this scene builds {self.n_walls}")
-        if n > self.capacity:
-            self._grow(n)
-        self.n, self.next_id = n, next_id
-        self._pos_all[: w + n] = arrays["pos_all"]
-        self._vel_all[: w + n] = arrays["vel_all"]
-        self._diam_all[: w + n] = arrays["diam_all"]
-        self._ids[:n] = arrays["ids"]
-        self._alive[:n] = arrays["alive"]
-        for name, buf in self._columns.items():
-            buf[:n] = arrays[f"column.{name}"]
-        self._refresh_views()
+        state = cls(arrays["pos_all"][:w], arrays["diam_all"][:w], int(1.25 * n) + 64)
+        state.n, state.next_id = n, next_id
+        state._pos_all[: w + n] = arrays["pos_all"]
+        state._vel_all[: w + n] = arrays["vel_all"]
+        state._diam_all[: w + n] = arrays["diam_all"]
+        state._ids[:n] = arrays["ids"]
+        state._alive[:n] = arrays["alive"]
+        for key, saved in arrays.items():
+            if key.startswith("column."):
+                name = key[len("column.") :]
+                column = state._columns.setdefault(name, np.zeros(state.capacity, saved.dtype))
+                column[:n] = saved
+        state._refresh_views()
+        return state
 
     # -- reading --------------------------------------------------------------------------
     @property

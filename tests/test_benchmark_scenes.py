@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 
 import granflow
 from granflow.errors import SceneError
-from granflow.export import export_lammps
+from granflow.export import Exportable, export_lammps
 from granflow.geometry import place_lattice
 
 
@@ -47,7 +47,7 @@ def test_pile_100k_builds_100000_discs_at_rest_without_overlap() -> None:
     ],
 )
 def test_benchmark_scenes_export_to_lammps(name: str, overrides: list[str], tmp_path: Path) -> None:
-    sim = granflow.Simulation(granflow.load_scene(name, overrides))
+    sim = Exportable.build(granflow.load_scene(name, overrides))
     info = export_lammps(sim, tmp_path, steps=100)
     header = info.data.read_text()[:400]
     assert f"{sim.state.n + sim.state.n_walls} atoms" in header

@@ -75,3 +75,16 @@ def test_a_resume_places_no_particles(monkeypatch: pytest.MonkeyPatch, placement
     resumed = granflow.Simulation.from_checkpoint(blob)
     resumed.run(200)
     assert resumed.state_sha256() == straight.state_sha256()
+
+
+def test_a_resume_does_not_check_how_the_run_started(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Explicit particles are checked for overlaps at step 0 only: a resume, which starts
+    elsewhere, neither checks them again nor builds them from the scene."""
+    scene = granflow.load_scene("two_discs", ["scene.steps=200"])
+    straight = granflow.Simulation(scene)
+    straight.run()
+    blob = straight.checkpoint()
+    monkeypatch.setattr(granflow.overlaps, "check_start", _refuse("checked the start"))
+    resumed = granflow.Simulation.from_checkpoint(blob)
+    resumed.run(100)
+    assert resumed.step == 300

@@ -16,7 +16,7 @@ import pytest
 
 import granflow
 from granflow.errors import SceneError
-from granflow.export import export_lammps, lammps_types, write_lammps
+from granflow.export import Exportable, export_lammps, lammps_types, write_lammps
 
 # -- reading the files back -------------------------------------------------------------------
 
@@ -62,7 +62,7 @@ def r_eff(d_a: float, d_b: float) -> float:
 
 @pytest.fixture
 def hopper_export(small_hopper: granflow.Scene, tmp_path: Path):
-    sim = granflow.Simulation(small_hopper)
+    sim = Exportable.build(small_hopper)
     info = export_lammps(sim, tmp_path, steps=300)
     return sim, info
 
@@ -71,7 +71,7 @@ def hopper_export(small_hopper: granflow.Scene, tmp_path: Path):
 
 
 def test_write_lammps_returns_script_beside_data(small_hopper, tmp_path):
-    sim = granflow.Simulation(small_hopper)
+    sim = Exportable.build(small_hopper)
     script = write_lammps(sim, tmp_path / "out")
     assert script == tmp_path / "out" / "small_hopper.in"
     assert (tmp_path / "out" / "small_hopper.data").is_file()
@@ -130,7 +130,7 @@ def test_pair_coefficients_give_hertz_force(hopper_export):
 
 
 def test_binning_bounds_the_hertz_error(small_hopper):
-    sim = granflow.Simulation(small_hopper)
+    sim = Exportable.build(small_hopper)
     s = sim.state
     d_all = np.concatenate((s.diam_all[: s.n_walls], s.diam))
     for tol in (0.01, 0.0025, 0.0005):
@@ -151,7 +151,7 @@ def test_binning_bounds_the_hertz_error(small_hopper):
 
 
 def test_monodisperse_scene_has_one_free_type(small_hopper, tmp_path):
-    sim = granflow.Simulation(small_hopper.with_overrides(**{"particles.width": 0.0}))
+    sim = Exportable.build(small_hopper.with_overrides(**{"particles.width": 0.0}))
     info = export_lammps(sim, tmp_path)
     assert [t.kind for t in info.types.types] == ["wall", "wall", "free"]
     assert info.types.hertz_error == 0.0
@@ -195,7 +195,7 @@ def test_options_map_to_lammps_keywords(small_hopper, tmp_path):
     scene = small_hopper.with_overrides(
         **{"walls.friction": False, "forces.normal_dashpot.clip": True}
     )
-    info = export_lammps(granflow.Simulation(scene), tmp_path)
+    info = export_lammps(Exportable.build(scene), tmp_path)
     coeffs = pair_coeffs(info.script)
     walls = {t.index for t in info.types.types if t.kind == "wall"}
     for (a, b), words in coeffs.items():
@@ -210,7 +210,7 @@ def test_hooke_and_no_friction_laws(tmp_path):
     scene = granflow.load_scene("two_discs").with_overrides(
         **{"forces": {"hooke": {"k": 5000.0}, "normal_dashpot": {"gamma": 50.0}}}
     )
-    info = export_lammps(granflow.Simulation(scene), tmp_path)
+    info = export_lammps(Exportable.build(scene), tmp_path)
     (words,) = pair_coeffs(info.script).values()
     assert words[:3] == ["hooke", "5000.0", "50.0"]
     assert words[3:7] == ["tangential", "linear_nohistory", "0.0", "0.0"]
@@ -224,7 +224,7 @@ def test_hooke_and_no_friction_laws(tmp_path):
 def test_export_mid_run_keeps_ids_and_velocities(small_hopper, tmp_path):
     sim = granflow.Simulation(small_hopper)
     sim.run(8000)
-    info = export_lammps(sim, tmp_path, steps=100)
+    info = export_lammps(Exportable.of(sim), tmp_path, steps=100)
     data = read_data(info.data)
     ids, pos, vel = granflow_live(sim)
     n_walls = sim.state.n_walls
@@ -253,7 +253,7 @@ def test_export_mid_run_keeps_ids_and_velocities(small_hopper, tmp_path):
     ],
 )
 def test_unexpressible_scenes_raise(small_hopper, tmp_path, overrides, field):
-    sim = granflow.Simulation(small_hopper.with_overrides(**overrides))
+    sim = Exportable.build(small_hopper.with_overrides(**overrides))
     with pytest.raises(SceneError) as err:
         write_lammps(sim, tmp_path)
     assert err.value.field == field
@@ -261,7 +261,7 @@ def test_unexpressible_scenes_raise(small_hopper, tmp_path, overrides, field):
 
 
 def test_line_walls_raise(tmp_path):
-    sim = granflow.Simulation(granflow.load_scene("slope"))
+    sim = Exportable.build(granflow.load_scene("slope"))
     with pytest.raises(SceneError, match="LineWall has no LAMMPS equivalent"):
         write_lammps(sim, tmp_path)
 
@@ -282,7 +282,7 @@ def test_unknown_force_law_raises(small_hopper, tmp_path):
     manager = granflow.PluginManager()
     manager.register(Provider(), name="sticky-test")
     scene = small_hopper.with_overrides(**{"forces.sticky": {"k": 1.0}})
-    sim = granflow.Simulation(scene, plugins=manager)
+    sim = Exportable.build(scene, plugins=manager)
     with pytest.raises(SceneError, match="no LAMMPS") as err:
         write_lammps(sim, tmp_path)
     assert err.value.field == "forces.sticky"
@@ -381,7 +381,7 @@ def test_lammps_matches_oblique_frictional_collision(tmp_path, clip):
         }
     )
     sim = granflow.Simulation(scene)
-    info = export_lammps(sim, tmp_path, steps=8000)
+    info = export_lammps(Exportable.of(sim), tmp_path, steps=8000)
     sim.run(8000)
     out = run_lammps(info.script)
     ids, pos, vel = granflow_live(sim)
@@ -394,7 +394,7 @@ def test_lammps_matches_oblique_frictional_collision(tmp_path, clip):
 @needs_lammps
 def test_lammps_follows_granflow_in_the_hopper_with_exact_types(small_hopper, tmp_path):
     sim = granflow.Simulation(small_hopper)
-    info = export_lammps(sim, tmp_path, steps=5000, kn_tolerance=0.0)
+    info = export_lammps(Exportable.of(sim), tmp_path, steps=5000, kn_tolerance=0.0)
     sim.run(5000)  # the first particles leave from about step 4000
     out = run_lammps(info.script)
     ids, pos, vel = granflow_live(sim)

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 import granflow
-from granflow.export import export_lammps
+from granflow.export import Exportable, export_lammps
 
 GOLDEN = Path(__file__).parent / "data" / "lammps"
 
@@ -52,7 +52,7 @@ def pinned_scene(**overrides: Any) -> granflow.Scene:
     return scene.with_overrides(**overrides) if overrides else scene
 
 
-def exported(sim: granflow.Simulation, out: Path) -> tuple[str, str]:
+def exported(sim: Exportable, out: Path) -> tuple[str, str]:
     """The script and data file written for ``sim``, the version replaced by ``VERSION``."""
     info = export_lammps(sim, out)
     version = f"granflow {granflow.__version__} "
@@ -64,6 +64,6 @@ def exported(sim: granflow.Simulation, out: Path) -> tuple[str, str]:
 
 @pytest.mark.parametrize("variant", sorted(VARIANTS))
 def test_export_matches_pinned_files(variant, tmp_path):
-    script, data = exported(granflow.Simulation(pinned_scene(**VARIANTS[variant])), tmp_path)
+    script, data = exported(Exportable.build(pinned_scene(**VARIANTS[variant])), tmp_path)
     assert script == (GOLDEN / f"{variant}.in").read_text()
     assert data == (GOLDEN / "pinned.data").read_text()

@@ -13,7 +13,7 @@ from test_export_lammps_pinned import exported, pinned_scene
 
 import granflow
 from granflow.errors import SceneError
-from granflow.export import write_lammps
+from granflow.export import Exportable, write_lammps
 from granflow.export.lammps_model import LammpsContact, NormalModel, NotExpressible
 
 CORE = Path(granflow.__file__).parent
@@ -49,10 +49,10 @@ def test_a_subclass_of_hertz_exports_as_hertz(tmp_path):
     forces = base.table("forces")
     user = {"softer_hertz": forces["hertz"], **without(forces, "hertz")}
     manager = manager_with("force_law", {"softer_hertz": SofterHertz})
-    sim = granflow.Simulation(base.with_overrides(forces=user), plugins=manager)
+    sim = Exportable.build(base.with_overrides(forces=user), plugins=manager)
     assert type(sim.force_laws[0]) is SofterHertz
     assert exported(sim, tmp_path / "user") == exported(
-        granflow.Simulation(base), tmp_path / "builtin"
+        Exportable.build(base), tmp_path / "builtin"
     )
 
 
@@ -68,8 +68,8 @@ def test_a_user_law_exports_through_its_lammps_method(tmp_path):
             return LammpsContact(normal=NormalModel("hooke", self.k, "k"))
 
     manager = manager_with("force_law", {"spring": Spring})
-    user = granflow.Simulation(pinned_scene(forces={"spring": {"k": 5000.0}}), plugins=manager)
-    builtin = granflow.Simulation(pinned_scene(forces={"hooke": {"k": 5000.0}}))
+    user = Exportable.build(pinned_scene(forces={"spring": {"k": 5000.0}}), plugins=manager)
+    builtin = Exportable.build(pinned_scene(forces={"hooke": {"k": 5000.0}}))
     assert exported(user, tmp_path / "user") == exported(builtin, tmp_path / "builtin")
 
 
@@ -118,7 +118,7 @@ class SaysNotThis(SaysNone):
 )
 def test_a_law_that_cannot_say_is_refused_in_one_line(tmp_path, cls, field, reason):
     manager = manager_with("force_law", {"user": cls})
-    sim = granflow.Simulation(pinned_scene(**{"forces.user": {}}), plugins=manager)
+    sim = Exportable.build(pinned_scene(**{"forces.user": {}}), plugins=manager)
     with pytest.raises(SceneError) as err:
         write_lammps(sim, tmp_path)
     message = str(err.value)
@@ -134,9 +134,7 @@ def test_an_integrator_names_its_fix(tmp_path):
             return "nve/limit 0.1"
 
     manager = manager_with("integrator", {"limited_verlet": LimitedVerlet})
-    sim = granflow.Simulation(
-        pinned_scene(**{"integrator.name": "limited_verlet"}), plugins=manager
-    )
+    sim = Exportable.build(pinned_scene(**{"integrator.name": "limited_verlet"}), plugins=manager)
     script = write_lammps(sim, tmp_path).read_text()
     assert "\nfix integrate free nve/limit 0.1\n" in script
 
@@ -144,7 +142,7 @@ def test_an_integrator_names_its_fix(tmp_path):
 def test_two_laws_filling_one_sub_model_are_refused(tmp_path):
     scene = pinned_scene(**{"forces.second_dashpot": {"gamma": 10.0}})
     manager = manager_with("force_law", {"second_dashpot": NormalDashpot})
-    sim = granflow.Simulation(scene, plugins=manager)
+    sim = Exportable.build(scene, plugins=manager)
     with pytest.raises(SceneError, match=r"one normal damping per pair \(forces.normal_dashpot"):
         write_lammps(sim, tmp_path)
 

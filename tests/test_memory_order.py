@@ -21,12 +21,12 @@ def _by_id(sim: granflow.Simulation) -> tuple[np.ndarray, np.ndarray]:
 def test_each_rebuild_puts_the_particles_in_z_order() -> None:
     sim = granflow.Simulation(granflow.load_scene("small_hopper", SORTED))
     sim.run(3000)
-    assert sim.neighbours.rebuilds > 3
+    assert sim.engine.neighbours.rebuilds > 3
     s = sim.state
-    ref = sim.neighbours.reference  # the positions at the last rebuild, in memory order
+    ref = sim.engine.neighbours.reference  # the positions at the last rebuild, in memory order
     assert np.array_equal(z_order(ref, float(s.diam.max())), np.arange(s.n))
     assert not np.array_equal(s.ids, np.sort(s.ids))  # the memory order is not the ids'
-    i = sim.pairs.i
+    i = sim.engine.pairs.i
     assert np.all(np.diff(i) >= 0)  # the list follows memory order
 
 

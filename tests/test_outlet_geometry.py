@@ -11,7 +11,7 @@ import granflow
 from granflow.geometry import outlet_gap
 
 
-def _hopper(theta: float, outlet: float, seed: int, **walls: object) -> granflow.Simulation:
+def _hopper(theta: float, outlet: float, seed: int, **walls: object) -> granflow.System:
     unset = ["walls.diameters"] if walls.get("model") == "line_wall" else []
     scene = granflow.Scene.load(
         "small_hopper",
@@ -20,7 +20,7 @@ def _hopper(theta: float, outlet: float, seed: int, **walls: object) -> granflow
         + [f"walls.{k}={v!r}".replace("'", '"') for k, v in walls.items()],
         unset,
     )
-    return granflow.Simulation(scene)
+    return granflow.System.build(scene, granflow.default_manager())
 
 
 @pytest.mark.parametrize("theta", [10.0, 30.0, 90.0, 150.0])
@@ -36,7 +36,7 @@ def test_gap_is_d_with_smooth_walls_and_line_walls() -> None:
 
 
 def test_summary_records_the_measured_gap() -> None:
-    sim = _hopper(30.0, 8.0, 2)
+    sim = granflow.Simulation.from_system(_hopper(30.0, 8.0, 2))
     sim.run(1)
     assert sim.finish()["outlet_gap"] == pytest.approx(8.0, abs=1e-12)
 

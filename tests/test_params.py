@@ -27,12 +27,12 @@ def _sim(*overrides: str) -> granflow.Simulation:
 
 @pytest.mark.parametrize("word", ["False", "false", "FALSE", '"false"', '"False"'])
 def test_friction_false_in_any_case_switches_wall_friction_off(word: str) -> None:
-    assert not _sim(f"walls.friction={word}").walls.disc_friction.any()
+    assert not _sim(f"walls.friction={word}").system.walls.disc_friction.any()
 
 
 @pytest.mark.parametrize("word", ["True", "true", '"TRUE"'])
 def test_friction_true_in_any_case_keeps_it_on(word: str) -> None:
-    assert _sim(f"walls.friction={word}").walls.disc_friction.all()
+    assert _sim(f"walls.friction={word}").system.walls.disc_friction.all()
 
 
 @pytest.mark.parametrize("word", ["no", "maybe", "0", "1", "[]", '""'])
@@ -44,7 +44,7 @@ def test_anything_else_is_refused_naming_the_field(word: str) -> None:
 
 @pytest.mark.parametrize("word", ["False", '"false"'])
 def test_dashpot_clip_false_is_false(word: str) -> None:
-    laws = _sim(f"forces.normal_dashpot.clip={word}").force_laws
+    laws = _sim(f"forces.normal_dashpot.clip={word}").engine.force_laws
     dashpot = next(law for law in laws if isinstance(law, NormalDashpot))
     assert dashpot.clip is False and dashpot.phase == "normal"
 

@@ -132,7 +132,7 @@ def hertz_time(m_eff: float, v: float) -> float:
 
 
 def touching(sim: granflow.Simulation) -> bool:
-    return any(g.size and bool(np.any(g.touch)) for g in sim.contact_groups)
+    return any(g.size and bool(np.any(g.touch)) for g in sim.engine.contact_groups)
 
 
 # -- 1. Hertz contact time ------------------------------------------------------------------
@@ -247,7 +247,7 @@ def total_energy(sim: granflow.Simulation) -> float:
     """Kinetic energy plus the Hertz energy 2/5 Y xi^(5/2) of every touching contact."""
     s = sim.state
     energy = 0.5 * float(np.sum(s.mass * np.abs(s.vel) ** 2))
-    for group in sim.contact_groups:
+    for group in sim.engine.contact_groups:
         if group.size:
             energy += 0.4 * Y * float(np.sum(group.xi**2.5))
     return energy
@@ -255,7 +255,7 @@ def total_energy(sim: granflow.Simulation) -> float:
 
 def touching_pairs(sim: granflow.Simulation) -> set[tuple[int, int]]:
     """Particle-particle contacts now touching, as pairs of particle ids."""
-    p, s = sim.pairs, sim.state
+    p, s = sim.engine.pairs, sim.state
     if p.size == 0:
         return set()
     t = np.asarray(p.touch, bool)
@@ -400,7 +400,7 @@ def contact_of(sim: granflow.Simulation) -> tuple[float, float, complex]:
     """(fn, ft, acceleration of particle 0) of the one touching contact."""
     found = [
         (float(g.fn[k]), float(g.ft[k]))
-        for g in sim.contact_groups
+        for g in sim.engine.contact_groups
         if g.size
         for k in np.flatnonzero(g.touch)
     ]

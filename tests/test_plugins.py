@@ -82,8 +82,8 @@ def test_a_user_plugin_is_found_through_its_entry_point(
     sim = granflow.Simulation(scene, plugins=manager)
     assert "Stiction" in sim.summary()["force_laws"]
     sim.run(2500)  # the discs are touching now
-    assert sim.pairs.touch.any()
-    assert np.all(sim.pairs.ft[sim.pairs.touch] == -2.0)
+    assert sim.engine.pairs.touch.any()
+    assert np.all(sim.engine.pairs.ft[sim.engine.pairs.touch] == -2.0)
 
 
 def test_a_misspelled_hook_is_caught_at_registration() -> None:

@@ -24,7 +24,7 @@ def _simulation(name: str, *overrides: str) -> granflow.Simulation:
 def test_float32_narrows_the_contacts_and_keeps_the_state_double() -> None:
     sim = _simulation("small_hopper", FLOAT32)
     sim.run(300)
-    pairs = sim.pairs
+    pairs = sim.engine.pairs
     assert pairs.size
     for field in ("xi", "fn", "ft", "vn", "vt", "m_eff", "sum_r"):
         assert getattr(pairs, field).dtype == np.float32, field
@@ -38,7 +38,7 @@ def test_float32_narrows_the_contacts_and_keeps_the_state_double() -> None:
 def test_float64_is_the_default() -> None:
     sim = _simulation("small_hopper")
     sim.run(100)
-    assert sim.pairs.xi.dtype == np.float64 and sim.pairs.n.dtype == np.complex128
+    assert sim.engine.pairs.xi.dtype == np.float64 and sim.engine.pairs.n.dtype == np.complex128
 
 
 def _collision(dtype: str, steps_per_collision: float = 50.0) -> tuple[float, float]:
@@ -177,7 +177,7 @@ def test_the_normal_has_the_bits_of_the_complex_division(dtype: str) -> None:
     real: the same bits as ``dr / |dr|`` in either precision."""
     sim = _simulation("pile_100k", f'numerics.dtype="{dtype}"', "particles.count=2000")
     sim.run(50)
-    pairs, pos = sim.pairs, sim.state.pos_all
+    pairs, pos = sim.engine.pairs, sim.state.pos_all
     dr = (pos[pairs.j] - pos[pairs.i]).astype(pairs.complex)
     assert np.count_nonzero(pairs.touch) > 2000
     assert np.array_equal(pairs.n, dr / np.abs(dr))

@@ -770,16 +770,6 @@ def test_a_start_overlap_allowed_on_purpose_flies_apart(overlap: float) -> None:
     assert 0 < kinetic <= 1.01 * stored
 
 
-def test_a_resumed_run_is_not_refused_for_how_it_started() -> None:
-    """The start check is of step 0: a run built without it (as one recorded before it was
-    made) resumes from its checkpoint, which is not at its start."""
-    sim = granflow.Simulation(placed_pair(0.1), check_start=False)
-    sim.run(20)
-    resumed = granflow.Simulation.from_checkpoint(sim.checkpoint())
-    resumed.run(20)
-    assert resumed.step == 40
-
-
 def test_a_start_overlap_past_the_overlap_check_is_refused() -> None:
     """A start overlap at or past ``stability.max_overlap`` would stop every run at step 0:
     the key itself is refused."""

@@ -34,7 +34,7 @@ def test_chunks_carry_line_walls_and_wall_friction_switches() -> None:
 def test_small_groups_stay_on_one_thread() -> None:
     sim = granflow.Simulation(granflow.load_scene("small_hopper", ["numerics.threads=2"]))
     sim.run(200)
-    assert sim.pairs.size and not sim._pool.takes(sim.pairs)
+    assert sim.engine.pairs.size and not sim.engine._pool.takes(sim.engine.pairs)
 
 
 @pytest.mark.parametrize(

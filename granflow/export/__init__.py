@@ -1,7 +1,8 @@
-"""Exports of a built simulation to other codes' input formats (no other code is imported)."""
+"""Exports of a built scene to other codes' input formats (no other code is imported)."""
 
 from .lammps import (
     AtomType,
+    Exportable,
     LammpsExportInfo,
     LammpsTypes,
     export_lammps,
@@ -20,6 +21,7 @@ from .lammps_model import (
 __all__ = [
     "AtomType",
     "Evaporate",
+    "Exportable",
     "FrozenDiscs",
     "LammpsContact",
     "LammpsExportInfo",

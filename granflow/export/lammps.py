@@ -1,8 +1,10 @@
-"""Export a built simulation to a LAMMPS input script and data file.
+"""Export a built scene to a LAMMPS input script and data file.
 
 The export writes the scene exactly as granflow built it (the same wall discs, free particles,
 diameters, masses and velocities) and translates the paper's force model into
-``pair_style granular``:
+``pair_style granular``. It reads an ``Exportable``: the particle state, the walls and the
+plugins as built (``Exportable.build``, no run assembled), or as a simulation holds them now
+(``Exportable.of``).
 
 - Hertz, F = Y xi^1.5: LAMMPS's ``hertz`` gives F = k_n sqrt(R_eff) xi^1.5, so
   k_n = Y / sqrt(R_eff) for each pair of atom types. Coefficients are per type, so free
@@ -49,7 +51,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import __version__
+from ..build import create_force_laws, create_integrator, create_plugins, masses
 from ..errors import SceneError
+from ..interfaces import ForceLaw, Integrator, Source, WallSet
+from ..plugins import PluginManager, default_manager
+from ..scene import Scene
+from ..state import ParticleState
+from ..system import System
 from .lammps_model import FrozenDiscs, NormalModel, num
 from .lammps_plugins import force_model, integrator_fix, sinks, wall_discs
 
@@ -58,6 +66,56 @@ if TYPE_CHECKING:
 
 LAMMPS_UNITS = {"paper": "lj", "si": "si"}
 DEFAULT_KN_TOLERANCE = 0.0025
+
+
+@dataclass(frozen=True)
+class Exportable:
+    """What an export reads: the scene, its particles and walls, and the plugins that act
+    on them (force laws, integrator, sources), with the step the particles are at and
+    whether exact line walls are present."""
+
+    scene: Scene
+    plugins: PluginManager
+    state: ParticleState
+    walls: WallSet
+    force_laws: list[ForceLaw]
+    integrator: Integrator
+    sources: list[Source]
+    step: int = 0
+    line_walls: bool = False
+
+    @classmethod
+    def build(cls, scene: Scene, plugins: PluginManager | None = None) -> Exportable:
+        """``scene`` as granflow builds it at step 0: walls, particles and plugins, and
+        nothing of a run (no contact lists, no observers)."""
+        plugins = plugins or default_manager()
+        system = System.build(scene, plugins)
+        sources = create_plugins(plugins, "source", scene.table("sources"), "sources")
+        return cls(
+            scene,
+            plugins,
+            system.state,
+            system.walls,
+            create_force_laws(scene, plugins),
+            create_integrator(scene, plugins),
+            list(sources.values()),
+            line_walls=bool(len(system.walls.seg_a)),
+        )
+
+    @classmethod
+    def of(cls, sim: Simulation) -> Exportable:
+        """A simulation as it stands now (its particles at its present step)."""
+        return cls(
+            sim.scene,
+            sim.plugins,
+            sim.state,
+            sim.system.walls,
+            sim.engine.force_laws,
+            sim.engine.integrator,
+            sim.sources,
+            sim.step,
+            bool(sim.engine.line_walls),
+        )
 
 
 @dataclass(frozen=True)
@@ -110,7 +168,7 @@ def _bin_diameters(diam: np.ndarray, width: float) -> list[np.ndarray]:
     return [np.flatnonzero(labels == k) for k in range(int(labels.max()) + 1)]
 
 
-def lammps_types(sim: Simulation, kn_tolerance: float = DEFAULT_KN_TOLERANCE) -> LammpsTypes:
+def lammps_types(sim: Exportable, kn_tolerance: float = DEFAULT_KN_TOLERANCE) -> LammpsTypes:
     """Atom types for ``sim``: wall discs by (diameter, friction), free particles binned
     by diameter so that the Hertz force of every pair is within ``kn_tolerance``
     (relative) of granflow's. A group with at most 8 distinct diameters, or
@@ -119,7 +177,7 @@ def lammps_types(sim: Simulation, kn_tolerance: float = DEFAULT_KN_TOLERANCE) ->
     return _types(sim, kn_tolerance, wall_discs(sim))
 
 
-def _types(sim: Simulation, kn_tolerance: float, discs: FrozenDiscs | None) -> LammpsTypes:
+def _types(sim: Exportable, kn_tolerance: float, discs: FrozenDiscs | None) -> LammpsTypes:
     """``lammps_types`` with the wall discs as the wall model described them."""
     if not kn_tolerance >= 0:
         raise SceneError("kn_tolerance", kn_tolerance, "must be >= 0")
@@ -157,8 +215,8 @@ def _types(sim: Simulation, kn_tolerance: float, discs: FrozenDiscs | None) -> L
     return LammpsTypes(types, wall_type, free_type, math.expm1(0.5 * worst))
 
 
-def _check_supported(sim: Simulation) -> None:
-    if sim.lines is not None or len(sim.walls.seg_a):
+def _check_supported(sim: Exportable) -> None:
+    if sim.line_walls:
         raise SceneError(
             "walls.model",
             sim.scene.table("walls").get("model"),
@@ -196,7 +254,7 @@ def _ranges(indices: list[int]) -> str:
 
 
 def export_lammps(
-    sim: Simulation,
+    sim: Exportable,
     out_dir: str | Path,
     steps: int | None = None,
     *,
@@ -239,7 +297,7 @@ def export_lammps(
     free_vel = np.asarray(s.vel[alive])
     free_diam = np.asarray(s.diam[alive], float)
     free_mass = np.asarray(s.mass[alive], float)
-    wall_mass = sim.mass_of(wall_diam)
+    wall_mass = masses(scene, wall_diam)
     n_walls, n_free = len(wall_pos), len(free_pos)
     # atom IDs: wall discs 1..n_walls, then n_walls + 1 + granflow's particle id
     free_ids = n_walls + 1 + np.asarray(s.ids[alive], np.int64)
@@ -252,7 +310,7 @@ def export_lammps(
     y_lo, y_hi = float(all_pos.imag.min()) - pad, float(all_pos.imag.max()) + pad
     if outlets:
         every = max(delete_every or o.every for o in outlets)
-        fall_time = every * sim.dt
+        fall_time = every * scene.dt
         span = y_hi - min(o.below for o in outlets)
         speed = math.sqrt(2.0 * scene.gravity * span) + float(np.abs(free_vel).max(initial=0))
         drop = speed * fall_time + 0.5 * scene.gravity * fall_time**2
@@ -303,7 +361,7 @@ def export_lammps(
     units = LAMMPS_UNITS[scene.units]
     lines = [
         f"# LAMMPS input written by granflow {__version__} for scene {scene.name!r}",
-        f"# ({n_walls} fixed wall discs, {n_free} free particles, {steps} steps of {sim.dt} s).",
+        f"# ({n_walls} fixed wall discs, {n_free} free particles, {steps} steps of {scene.dt} s).",
         f"# Units: granflow {scene.units!r} -> LAMMPS {units!r}"
         + (" (d0 = 1, mass of a d0 particle = 1, time in s)." if scene.units == "paper" else "."),
         "# Run it from this folder: lmp -in " + script_path.name,
@@ -334,7 +392,7 @@ def export_lammps(
         lines.append(f"group walls type {_ranges(wall_types)}")
     lines += [
         "",
-        f"neighbor {num(sim.neighbours.skin)} bin",
+        f"neighbor {num(float(scene.table('neighbours')['skin']))} bin",
         "neigh_modify delay 0 every 1 check yes"
         + (" exclude group walls walls" if wall_types else ""),
         "pair_style granular",
@@ -343,7 +401,7 @@ def export_lammps(
         for b in types.types[a_pos:]:
             frictional = a.friction and b.friction
             lines.append(model.pair_coeff(a.index, b.index, a.diameter, b.diameter, frictional))
-    lines += ["", f"timestep {num(sim.dt)}"]
+    lines += ["", f"timestep {num(scene.dt)}"]
     if wall_types:
         lines.append("fix walls walls freeze")
     lines.append(f"fix integrate free {fix_style}")
@@ -376,7 +434,7 @@ def export_lammps(
 
 
 def write_lammps(
-    sim: Simulation,
+    sim: Exportable,
     out_dir: str | Path,
     steps: int | None = None,
     *,
@@ -386,7 +444,8 @@ def write_lammps(
     thermo_every: int | None = None,
 ) -> Path:
     """Write ``NAME.in`` and ``NAME.data`` (NAME: the scene's name) into ``out_dir`` for
-    the simulation as built (or as it stands now) and return the input script's path.
+    ``sim`` (a scene as built, ``Exportable.build``, or a simulation as it stands now,
+    ``Exportable.of``) and return the input script's path.
 
     ``steps``: the ``run`` length (the scene's ``steps`` when None). ``kn_tolerance``: the
     largest relative error allowed in the Hertz force from binning diameters into types.

@@ -1,4 +1,4 @@
-"""Asks each plugin of a built simulation what it is in LAMMPS (its ``lammps`` method).
+"""Asks each plugin of a built scene what it is in LAMMPS (its ``lammps`` method).
 
 The exporter knows LAMMPS, not granflow's plugins: a force law, wall model, integrator or
 source says how it maps (see ``lammps_model``), and what cannot say is refused in one line
@@ -13,7 +13,7 @@ from ..errors import SceneError
 from .lammps_model import Evaporate, FrozenDiscs, LammpsContact, NotExpressible, PairModel
 
 if TYPE_CHECKING:
-    from ..simulation import Simulation
+    from .lammps import Exportable
 
 
 def class_path(plugin: object) -> str:
@@ -44,7 +44,7 @@ def ask(plugin: object, table: str, field: str, value: Any, expected: type, *arg
     return part
 
 
-def force_model(sim: Simulation) -> PairModel:
+def force_model(sim: Exportable) -> PairModel:
     """The ``pair_style granular`` model composed from every force law's part."""
     tables = sim.scene.table("forces")
     registry = sim.plugins.registry("force_law")
@@ -60,7 +60,7 @@ def force_model(sim: Simulation) -> PairModel:
     return PairModel.compose(parts)
 
 
-def wall_discs(sim: Simulation) -> FrozenDiscs | None:
+def wall_discs(sim: Exportable) -> FrozenDiscs | None:
     """What the scene's wall model says its discs are (None: the scene has no walls)."""
     walls = sim.walls
     if not len(walls.disc_pos) and not len(walls.seg_a):
@@ -76,13 +76,13 @@ def wall_discs(sim: Simulation) -> FrozenDiscs | None:
     return discs
 
 
-def integrator_fix(sim: Simulation) -> str:
+def integrator_fix(sim: Exportable) -> str:
     """The style of the LAMMPS fix that integrates as the scene's integrator does."""
     name = sim.scene.table("integrator").get("name")
     return ask(sim.integrator, "integrator", "integrator.name", name, str)
 
 
-def sinks(sim: Simulation) -> list[Evaporate]:
+def sinks(sim: Exportable) -> list[Evaporate]:
     """What each of the scene's sources says it is: a deletion of fallen particles."""
     tables = sim.scene.table("sources")
     return [

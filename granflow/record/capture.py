@@ -29,7 +29,8 @@ def statistics_of(simulation: Any) -> Statistics:
     s = simulation.state
     alive = s.alive
     speed2 = np.abs(s.vel[alive]) ** 2
-    contacts = sum(int(np.count_nonzero(g.touch)) for g in simulation.contact_groups if g.size)
+    groups = simulation.engine.contact_groups
+    contacts = sum(int(np.count_nonzero(g.touch)) for g in groups if g.size)
     return Statistics(
         simulation.step,
         simulation.time,
@@ -37,7 +38,9 @@ def statistics_of(simulation: Any) -> Statistics:
             "particles": float(np.count_nonzero(alive)),
             "discharged": float(simulation.event_counts["discharged"]),
             "kinetic_energy": float(0.5 * np.sum(s.mass[alive] * speed2)),
-            "max_overlap_ratio": simulation.current_overlap() / simulation.mean_diameter,
+            "max_overlap_ratio": (
+                simulation.engine.current_overlap() / simulation.system.mean_diameter
+            ),
             "contacts": float(contacts),
         },
     )
@@ -45,7 +48,7 @@ def statistics_of(simulation: Any) -> Statistics:
 
 def line_walls_of(simulation: Any) -> np.ndarray:
     """(S, 2) complex: the line walls a simulation has now, all tags together."""
-    parts = [np.column_stack((a, b)) for a, b, _ in simulation.line_walls.values()]
+    parts = [np.column_stack((a, b)) for a, b, _ in simulation.engine.line_walls.values()]
     return np.concatenate(parts) if parts else np.empty((0, 2), np.complex128)
 
 
@@ -79,7 +82,7 @@ def run_metadata(
         "seed": str(scene.seed),
         "dt": repr(scene.dt),
         "start_step": str(simulation.step),
-        "resumed": json.dumps(bool(getattr(simulation, "_resumed", False))),
+        "resumed": json.dumps(simulation.resumed),
         "parent_run_id": parent_run_id or "",
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "scene": dumps(scene.data),

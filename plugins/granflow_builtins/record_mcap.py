@@ -33,7 +33,7 @@ CHECKPOINT = "checkpoint"
 
 def _signature(sim: Simulation) -> tuple[tuple[str, int], ...]:
     """Which line walls are present (tags and the identity of their arrays)."""
-    return tuple((tag, id(parts[0])) for tag, parts in sim.line_walls.items())
+    return tuple((tag, id(parts[0])) for tag, parts in sim.engine.line_walls.items())
 
 
 def _periodic(every: int) -> Trigger | None:
@@ -214,7 +214,7 @@ class McapRecorder(Observer):
 
     def _write_segments(self, sim: Simulation) -> None:
         assert self.writer is not None
-        segments = sim.line_walls
+        segments = sim.engine.line_walls
         self.writer.write_segments(sim.step, sim.time, segments)
         self._segments_seen = _signature(sim)
 

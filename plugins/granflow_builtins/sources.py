@@ -39,7 +39,7 @@ class Outlet(Source):
     def bind(self, simulation: Simulation) -> None:
         if self.opens_at <= 0:
             return
-        hopper = simulation.hopper
+        hopper = simulation.system.hopper
         if hopper is None:
             raise SceneError("sources.outlet.opens_at", self.opens_at, "needs a [hopper]")
         half = 0.5 * hopper.outlet + 2.0 * simulation.scene.d0
@@ -111,7 +111,7 @@ class Refill(Source):
         self.inserted = 0
 
     def bind(self, simulation: Simulation) -> None:
-        hopper = simulation.hopper
+        hopper = simulation.system.hopper
         if hopper is None:
             raise SceneError("sources.refill", {}, "needs a [hopper]")
         height = hopper.height
@@ -124,7 +124,7 @@ class Refill(Source):
                 f"({y0:g} to {y1:g}), is empty at height {height:g}: give band = [y0, y1]",
             )
         self.box = hopper.box(y0, y1)
-        wall_d = float(simulation.walls.disc_diam.max(initial=0.0))
+        wall_d = float(simulation.system.walls.disc_diam.max(initial=0.0))
         margin = simulation.scene.d0 * 1.5 + wall_d
         self.inside = hopper.interior(margin)
 
@@ -141,9 +141,9 @@ class Refill(Source):
             np.concatenate((s.pos[live], s.pos_all[: s.n_walls])),
             np.concatenate((s.diam[live], s.diam_all[: s.n_walls])),
         )
-        diam = simulation.draw_diameters(self.pending)
+        diam = simulation.system.draw_diameters(self.pending)
         pos, diam = place_random(
-            simulation.rng,
+            simulation.system.rng,
             diam,
             self.box,
             self.inside,
