@@ -1,7 +1,7 @@
 """granflow: two-dimensional granular flow by the discrete element method.
 
-The core knows no force law: force laws, wall models, integrators, sources/sinks and
-observers are plugins (see ``granflow.interfaces`` and ``granflow.hookspec``).
+The core knows no force law: force laws, wall models, integrators, sources/sinks,
+controllers and observers are plugins (see ``granflow.interfaces`` and ``granflow.hookspec``).
 """
 
 __version__ = "0.1.0"
@@ -13,6 +13,7 @@ from .errors import GranflowError, InstabilityError, PluginError, SceneError  # 
 from .events import Event  # noqa: E402
 from .hookspec import hookimpl  # noqa: E402
 from .interfaces import (  # noqa: E402
+    Controller,
     ForceLaw,
     Integrator,
     Observer,
@@ -46,6 +47,7 @@ __all__ = [
     "And",
     "At",
     "ContactBatch",
+    "Controller",
     "Event",
     "ForceLaw",
     "GranflowError",

@@ -16,11 +16,14 @@ by hand). A name provided by two plugins with two different classes is refused, 
 plugins; the same class under the same name twice is harmless.
 
 What runs during a run is not a hook: the classes provided here are instantiated from the
-scene's tables (``[forces.NAME]``, ``[sources.NAME]``, ``[observers.NAME]``, ...) and called by
-the step loop through their base classes in ``granflow.interfaces`` (``Observer.start``,
-``observe``, ``on_event``, ``end``; ``Source.apply``; ...). Observers are the one channel for
-watching a run, since they come with the scene, take parameters and run on triggers; there
-are no run-level notification hooks beside them.
+scene's tables (``[forces.NAME]``, ``[sources.NAME]``, ``[controllers.NAME]``,
+``[observers.NAME]``, ...) and called by the step loop through their base classes in
+``granflow.interfaces`` (``Observer.start``, ``observe``, ``on_event``, ``end``;
+``Source.apply``; ``Controller.control``; ...). Observers are the one channel for watching a
+run, since they come with the scene, take parameters and run on triggers; there are no
+run-level notification hooks beside them. Observers only read: the run refuses an event, a
+stop or a change of particles or walls from one (``PluginError``); controllers emit events
+and stop runs, sources insert and remove particles.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from typing import TYPE_CHECKING
 import pluggy
 
 if TYPE_CHECKING:
-    from .interfaces import ForceLaw, Integrator, Observer, Source, WallModel
+    from .interfaces import Controller, ForceLaw, Integrator, Observer, Source, WallModel
 
 PROJECT = "granflow"
 hookspec = pluggy.HookspecMarker(PROJECT)
@@ -69,11 +72,19 @@ def granflow_sources() -> dict[str, type[Source]]:
 
 
 @hookspec
+def granflow_controllers() -> dict[str, type[Controller]]:
+    """Controllers, by the name of ``[controllers.NAME]``.
+
+    Each subclasses ``granflow.Controller``: it may emit events and stop the run, which an
+    observer may not. Read when a scene with a ``[controllers]`` table is built."""
+
+
+@hookspec
 def granflow_observers() -> dict[str, type[Observer]]:
     """Observers, by the name of ``[observers.NAME]``.
 
-    Each subclasses ``granflow.Observer``. Read when a scene with an ``[observers]`` table
-    is built."""
+    Each subclasses ``granflow.Observer``, which reads the run and never changes it. Read
+    when a scene with an ``[observers]`` table is built."""
 
 
 @hookspec

@@ -1,4 +1,4 @@
-"""The base classes the five kinds of plugin implement.
+"""The base classes the six kinds of plugin implement.
 
 Every built-in and every user plugin subclasses one of these and is
 published by a hook in ``granflow.hookspec``. Hot-path methods receive whole arrays.
@@ -159,8 +159,33 @@ class Source:
         return None
 
 
+class Controller:
+    """Decides the course of a run from what it sees: emits events of the run
+    (``simulation.emit``) and ends it (``simulation.stop``), at the steps its trigger names
+    and at its events. It moves no particle (inserting and removing is a ``Source``'s).
+    Each step, controllers are called after the sources and before the observers."""
+
+    trigger: Trigger | None = None
+
+    def bind(self, simulation: Simulation) -> None:
+        """Called once when the simulation is built, before anything runs or is written."""
+
+    def control(self, simulation: Simulation) -> None:
+        """Called at each step the trigger fires."""
+
+    def on_event(self, simulation: Simulation, event: Event) -> None:
+        """Called for every event of the run."""
+
+
 class Observer:
-    """Reads the run at the steps its trigger names and at its events; never changes it."""
+    """Reads the run at the steps its trigger names and at its events; never changes it.
+
+    The run holds observers to it: while an observer's hook runs, the simulation refuses to
+    emit an event, stop the run, insert or discharge particles or change the walls
+    (``PluginError``, naming the observer); what may do so is a ``Controller`` or a
+    ``Source``. An observer may ``publish`` measurements and ``note`` what it did (a
+    checkpoint written), which change nothing of the run. The arrays it reads are the
+    run's own: it copies what it keeps and writes none."""
 
     trigger: Trigger | None = None
 

@@ -22,6 +22,7 @@ KINDS = {
     "wall_model": "granflow_wall_models",
     "integrator": "granflow_integrators",
     "source": "granflow_sources",
+    "controller": "granflow_controllers",
     "observer": "granflow_observers",
     "recorder": "granflow_recorders",
 }

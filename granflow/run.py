@@ -18,6 +18,7 @@ from . import __version__, events
 from .bits import platform_key
 from .checks import StabilityChecks
 from .engine import Engine
+from .errors import PluginError
 from .events import Event, EventLog
 from .interfaces import Observer
 from .operations import Operations
@@ -30,7 +31,8 @@ if TYPE_CHECKING:
 
 class Run:
     """Drives ``engine`` over ``system``: the step, the events, the checks, the plugins and
-    the summary. Plugins are handed ``host``, the simulation users see."""
+    the summary. Plugins are handed ``host``, the simulation users see; what changes the
+    run (events, a stop, particles, walls) is refused while an observer's hook runs."""
 
     def __init__(
         self,
@@ -64,20 +66,33 @@ class Run:
         """Simulated time in the scene's units (step * dt)."""
         return self.step * self.engine.dt
 
-    # -- what sources and observers ask of the run ----------------------------------------------
+    # -- what sources and controllers ask of the run ------------------------------------------
+    def _refuse_observer(self, what: str) -> None:
+        """Observers read the run and never change it: refuse ``what`` from one."""
+        observer = self.operations.reading
+        if observer is not None:
+            cls = type(observer)
+            raise PluginError(
+                f"observer {cls.__module__}.{cls.__qualname__} cannot {what}: observers read "
+                "the run and never change it (a Controller emits events and stops runs, a "
+                "Source inserts and removes particles)"
+            )
+
     def insert(
         self, pos: np.ndarray, diam: np.ndarray, vel: np.ndarray | None = None
     ) -> np.ndarray:
         """Insert particles now (the caller guarantees no overlap); returns their ids."""
+        self._refuse_observer("insert particles")
         a = self.system.state.n
         diam = np.asarray(diam)
         ids = self.engine.insert(np.asarray(pos), diam, self.system.masses(diam), vel)
         self.checks.transfer(np.arange(a, self.system.state.n), 1.0)  # their energy
-        self.emit(events.INSERTED, ids)
+        self._emit(events.INSERTED, ids)
         return ids
 
     def discharge(self, index: np.ndarray, reason: str = "outlet") -> np.ndarray:
         """Take particles (by index into the state) out of play; returns their ids."""
+        self._refuse_observer("discharge particles")
         s = self.system.state
         index = np.asarray(index, np.intp)
         index = index[s.alive[index]]
@@ -86,11 +101,25 @@ class Run:
         ids = s.ids[index].copy()
         self.checks.transfer(index, -1.0)  # they take their energy with them
         self.engine.park(index, ids)
-        self.emit(events.DISCHARGED, ids, reason=reason)
+        self._emit(events.DISCHARGED, ids, reason=reason)
         return ids
+
+    def add_wall_segments(self, tag: str, a: np.ndarray, b: np.ndarray, friction: bool) -> None:
+        """Add exact line walls under ``tag`` (a gate across an outlet)."""
+        self._refuse_observer("change the walls")
+        self.engine.add_wall_segments(tag, a, b, friction)
+
+    def remove_wall_segments(self, tag: str) -> None:
+        """Remove the line walls added under ``tag``."""
+        self._refuse_observer("change the walls")
+        self.engine.remove_wall_segments(tag)
 
     def emit(self, kind: str, ids: np.ndarray | None = None, **data: Any) -> Event:
         """An event of the run, now."""
+        self._refuse_observer(f"emit {kind!r}")
+        return self._emit(kind, ids, **data)
+
+    def _emit(self, kind: str, ids: np.ndarray | None = None, **data: Any) -> Event:
         return self.events.emit(kind, self.step, self.time, ids, data)
 
     def note(self, kind: str, **data: Any) -> Event:
@@ -102,9 +131,10 @@ class Run:
 
     def stop(self, reason: str) -> None:
         """End the run early, after the step now being serviced."""
+        self._refuse_observer("stop the run")
         if self.stopped is None:
             self.stopped = reason
-            self.emit(events.RUN_STOPPED, reason=reason)
+            self._emit(events.RUN_STOPPED, reason=reason)
 
     # -- the loop ----------------------------------------------------------------------------
     def start(self) -> None:
@@ -116,7 +146,7 @@ class Run:
         if not self.resumed:  # a restored run already has its lists and forces
             self.engine.prime()
         self.operations.start()
-        self.emit(events.RUN_STARTED, resumed=self.resumed)
+        self._emit(events.RUN_STARTED, resumed=self.resumed)
         self._service(first=not self.resumed)
 
     def run(self, steps: int | None = None) -> None:
@@ -146,14 +176,14 @@ class Run:
         its checkpoint, and only its observers, which start anew, see it again."""
         if first and self.checks.trigger(self.step):
             self.checks.check(self.step)
-        self.operations.service(self.step, sources=first)
+        self.operations.service(self.step, acting=first)
 
     def finish(self) -> dict[str, Any]:
         """End the run: final stability check, run-ended notifications; returns the summary."""
         if self._finished is None:
             self.start()
             self.checks.check(self.step)
-            self.emit(events.RUN_ENDED)
+            self._emit(events.RUN_ENDED)
             summary = self.summary()
             self.operations.end(summary)
             self._finished = summary

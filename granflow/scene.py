@@ -152,7 +152,7 @@ MAX_SKIN = 10.0  # in d0
 FILLED = ("scene", "walls", "integrator", "neighbours", "stability")
 # Tables whose other keys are a plugin's parameters, checked by the plugin.
 OPEN = {"walls", "integrator"}
-PLUGIN_SECTIONS = ("forces", "sources", "observers")
+PLUGIN_SECTIONS = ("forces", "sources", "controllers", "observers")
 
 
 def builtin_scene_names() -> list[str]:

@@ -20,7 +20,7 @@ from . import checkpoint
 from .engine import Engine
 from .errors import SceneError
 from .events import Event
-from .interfaces import Observer, Source
+from .interfaces import Controller, Observer, Source
 from .plugins import PluginManager, default_manager
 from .run import Run
 from .scene import Scene
@@ -171,11 +171,16 @@ class Simulation:
         return self._run.operations.sources
 
     @property
+    def controllers(self) -> list[Controller]:
+        """The controllers, in the scene's order."""
+        return self._run.operations.controllers
+
+    @property
     def observers(self) -> list[Observer]:
         """The observers: the scene's, then those handed over in Python (append to add)."""
         return self._run.operations.observers
 
-    # -- what sources and observers ask -------------------------------------------------------
+    # -- what plugins ask (observers only read, publish and note) ------------------------------
     def insert(
         self, pos: np.ndarray, diam: np.ndarray, vel: np.ndarray | None = None
     ) -> np.ndarray:
@@ -188,15 +193,16 @@ class Simulation:
 
     def add_wall_segments(self, tag: str, a: np.ndarray, b: np.ndarray, friction: bool) -> None:
         """Add exact line walls under ``tag`` (for example a gate across an outlet)."""
-        self.engine.add_wall_segments(tag, a, b, friction)
+        self._run.add_wall_segments(tag, a, b, friction)
 
     def remove_wall_segments(self, tag: str) -> None:
         """Remove the line walls added under ``tag``."""
-        self.engine.remove_wall_segments(tag)
+        self._run.remove_wall_segments(tag)
 
     def emit(self, kind: str, ids: np.ndarray | None = None, **data: Any) -> Event:
-        """An event of the run, handed to its sources and observers. Insertions and
-        discharges also extend the log that ``state_sha256`` covers."""
+        """An event of the run, handed to its sources, controllers and observers (refused
+        from an observer). Insertions and discharges also extend the log that
+        ``state_sha256`` covers."""
         return self._run.emit(kind, ids, **data)
 
     def note(self, kind: str, **data: Any) -> Event:
@@ -210,8 +216,9 @@ class Simulation:
         self._run.operations.publish(topic, values)
 
     def stop(self, reason: str) -> None:
-        """End the run early, after the step now being serviced; ``run`` then advances no
-        further and the summary gives ``reason`` as ``stopped``."""
+        """End the run early, after the step now being serviced (a controller that has seen
+        all there is to see, such as a jam); ``run`` then advances no further and the
+        summary gives ``reason`` as ``stopped``."""
         self._run.stop(reason)
 
     # -- the run -----------------------------------------------------------------------------

@@ -42,7 +42,7 @@ KEYS = [
     "sources.refill.every",
     "sources.refill.band",
     "observers.snapshots.at",
-    "observers.clogs.quiet",
+    "controllers.clogs.quiet",
     "observers.density.n_avg",
     "integrator.name",
     "neighbours.skin",

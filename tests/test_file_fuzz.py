@@ -61,7 +61,7 @@ SCENE_KEYS = [
     "sources.outlet.below",
     "sources.refill.band",
     "observers.snapshots.at",
-    "observers.clogs.quiet",
+    "controllers.clogs.quiet",
     "integrator.name",
     "neighbours.skin",
     "stability.max_overlap",

@@ -1,4 +1,4 @@
-"""The density probe, the clog detector and the analysis report on real small runs."""
+"""The density probe, the clog controller and the analysis report on real small runs."""
 
 from __future__ import annotations
 
@@ -41,17 +41,22 @@ def test_density_probe_is_the_100_step_mean_of_box_counts() -> None:
     assert manual.max() > 0.5  # the probe really saw the flow
 
 
-def test_clog_detector_logs_a_clog_in_a_narrow_outlet() -> None:
+def test_the_clog_controller_logs_a_clog_in_a_narrow_outlet() -> None:
     record = MemoryRecord(every=1000)
     scene = granflow.load_scene(
         "small_hopper",
-        ["hopper.outlet=2.2", "hopper.height=32", "scene.steps=12000", "observers.clogs.quiet=0.3"],
+        [
+            "hopper.outlet=2.2",
+            "hopper.height=32",
+            "scene.steps=12000",
+            "controllers.clogs.quiet=0.3",
+        ],
     )
     sim = granflow.Simulation(scene, observers=[record])
     sim.run()
     kinds = [e["type"] for e in record.events()]
     assert "clog_started" in kinds
-    clog = next(o for o in sim.observers if type(o).__name__ == "ClogDetector")
+    (clog,) = sim.controllers
     assert clog.clogs == kinds.count("clog_started") >= 1
     assert kinds.count("clog_ended") in (clog.clogs, clog.clogs - 1)
     assert sim.state.n_alive > 150  # the outlet is blocked: most particles remain
@@ -95,7 +100,7 @@ def test_a_jam_that_never_clears_ends_the_steady_window_of_a_refilled_run() -> N
             "hopper.outlet=2.2",
             "hopper.height=32",
             "scene.steps=12000",
-            "observers.clogs.quiet=0.3",
+            "controllers.clogs.quiet=0.3",
             "sources.refill.every=100",
         ],
     )
@@ -126,8 +131,8 @@ def test_a_jam_ends_the_run_when_asked_and_the_summary_says_why(tmp_path: Path) 
         "hopper.outlet=2.2",
         "hopper.height=32",
         "scene.steps=40000",
-        "observers.clogs.quiet=0.3",
-        "observers.clogs.stop_after=1.0",
+        "controllers.clogs.quiet=0.3",
+        "controllers.clogs.stop_after=1.0",
     ]
     record = MemoryRecord(every=1000)
     sim = granflow.Simulation(

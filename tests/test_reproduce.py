@@ -38,7 +38,7 @@ def test_every_ensemble_plans_with_the_probe_and_the_jam_stop() -> None:
         for task in tasks:
             observers = task["scene"]["observers"]
             assert observers["density"]["top"] == 60.0
-            assert observers["clogs"]["stop_after"] > 0
+            assert task["scene"]["controllers"]["clogs"]["stop_after"] > 0
             assert "mcap" in observers
         assert len({t["key"] for t in tasks}) == len(tasks)
     assert sizes["fig1"] >= 8 and sizes["fig3"] >= 4

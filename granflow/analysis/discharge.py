@@ -238,7 +238,7 @@ class FlowState:
 def flow_state(events: list[dict], t_end: float, remaining: int) -> FlowState:
     """The run's flow state from its events: flowing at ``t_end`` when particles remain and
     one left within ``FLOW_QUIET``; jammed from the ``since`` of the last ``clog_started``
-    that no ``clog_ended`` follows (the clog detector's events).
+    that no ``clog_ended`` follows (the ``clogs`` controller's events).
 
     >>> events = [{"type": "discharged", "t": 1.0}, {"type": "clog_started", "t": 1.5,
     ...           "since": 1.0}]

@@ -25,7 +25,8 @@ QUICK_SEEDS = 2
 class Ensemble:
     """One claim's runs: a built-in scene with overrides (``set``) and removed tables
     (``unset``), over ``seeds``, for ``seconds`` of simulated time (the scene's own steps
-    when None). Every run carries the paper's density probe and the clog detector."""
+    when None). Every run carries the paper's density probe and the clog controller, which
+    ends a jammed run."""
 
     label: str
     scene: str
@@ -39,9 +40,9 @@ class Ensemble:
 
     def spec(self, quick: bool = False) -> Spec:
         """The study that runs this ensemble (``quick``: 3,000 steps and two seeds)."""
-        observers = {
+        watched = {
             "observers.density": {"top": 60.0},
-            "observers.clogs": {"stop_after": JAM_AFTER},
+            "controllers.clogs": {"stop_after": JAM_AFTER},
             "observers.mcap": {"frames_every": self.frames_every, "checkpoint_every": 50_000},
         }
         quick_unset = ("observers.snapshots",) if quick else ()  # its steps lie beyond
@@ -55,12 +56,13 @@ class Ensemble:
             analyze=True,
             remaining_at=() if quick else self.remaining_at,
             description=self.notes,
-            fixed={**observers, **self.set},  # an ensemble's own set refines the observers
+            fixed={**watched, **self.set},  # an ensemble's own set refines these
             unset=self.unset + quick_unset,
         )
 
     def command(self) -> str:
-        """The ``granflow run`` command of one of its runs (without the observers)."""
+        """The ``granflow run`` command of one of its runs (without the observers and the
+        clog controller)."""
         parts = ["granflow run", self.scene]
         parts += [f"--set {k}={json.dumps(v)}" for k, v in self.set.items()]
         parts += [f"--unset {key}" for key in self.unset]

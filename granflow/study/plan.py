@@ -15,7 +15,12 @@ from ..plugins import PluginManager, default_manager
 from ..scene import Scene, apply_override
 from .spec import Spec
 
-PLUGIN_SECTIONS = {"forces": "force_law", "sources": "source", "observers": "observer"}
+PLUGIN_SECTIONS = {
+    "forces": "force_law",
+    "sources": "source",
+    "controllers": "controller",
+    "observers": "observer",
+}
 
 
 def canonical_json(value: Any) -> str:

@@ -1,10 +1,10 @@
-"""granflow's built-in physics and measurement plugins, registered through the ``granflow``
-entry-point group exactly as a user's package registers its own; the recorders are a plugin
-of their own (``granflow_builtins.recording``)."""
+"""granflow's built-in physics, control and measurement plugins, registered through the
+``granflow`` entry-point group exactly as a user's package registers its own; the recorders
+are a plugin of their own (``granflow_builtins.recording``)."""
 
 from granflow import hookimpl
 
-from . import forces, integrators, measure, observers, sources, walls
+from . import controllers, forces, integrators, measure, observers, sources, walls
 
 
 @hookimpl
@@ -38,9 +38,10 @@ def granflow_sources() -> dict[str, type]:
 
 
 @hookimpl
+def granflow_controllers() -> dict[str, type]:
+    return {"clogs": controllers.ClogController}
+
+
+@hookimpl
 def granflow_observers() -> dict[str, type]:
-    return {
-        "snapshots": observers.Snapshots,
-        "density": measure.DensityProbe,
-        "clogs": measure.ClogDetector,
-    }
+    return {"snapshots": observers.Snapshots, "density": measure.DensityProbe}
