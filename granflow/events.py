@@ -4,7 +4,7 @@ run's log of them."""
 from __future__ import annotations
 
 import hashlib
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -50,14 +50,20 @@ def _ids(ids: np.ndarray | None) -> np.ndarray:
 class EventLog:
     """The run's events: the next id, the counts by type (particles for insertions and
     discharges, events for the rest), and ``digest``, a sha256 chained over the step and ids
-    of every insertion and discharge, which ``state_sha256`` covers. ``deliver`` hands each
-    event to the run's plugins."""
+    of every insertion and discharge, which ``state_sha256`` covers.
+
+    ``deliver`` hands each event to the run's plugins, one event at a time and in the order
+    of emission (of ids): an event emitted while another is being delivered (a controller
+    answering a discharge) is counted and logged at once but waits in the queue until that
+    delivery has finished, so that every plugin, and the record, sees event k before k + 1."""
 
     def __init__(self, deliver: Callable[[Event], None]) -> None:
         self.next_id = 0
         self.counts: Counter[str] = Counter()
         self.digest = hashlib.sha256().hexdigest()
         self._deliver = deliver
+        self._queue: deque[Event] = deque()
+        self._delivering = False
 
     def emit(
         self, kind: str, step: int, t: float, ids: np.ndarray | None, data: dict[str, Any]
@@ -69,15 +75,30 @@ class EventLog:
         if kind in (INSERTED, DISCHARGED):
             link = f"{self.digest} {kind} {step} ".encode() + event.ids.tobytes()
             self.digest = hashlib.sha256(link).hexdigest()
-        self._deliver(event)
+        self._post(event)
         return event
 
     def note(self, kind: str, step: int, t: float, data: dict[str, Any]) -> Event:
         """An event about the run rather than of it (a checkpoint written): delivered like
         any other but without an id or a count, so recording a run changes none of its own."""
         event = Event(None, kind, step, t, _ids(None), data)
-        self._deliver(event)
+        self._post(event)
         return event
+
+    def _post(self, event: Event) -> None:
+        """Deliver ``event`` now, or after the delivery in progress and what waits before it."""
+        self._queue.append(event)
+        if self._delivering:
+            return
+        self._delivering = True
+        try:
+            while self._queue:
+                self._deliver(self._queue.popleft())
+        except BaseException:
+            self._queue.clear()  # the run is failing: what waited is not delivered
+            raise
+        finally:
+            self._delivering = False
 
     def checkpoint_state(self) -> dict[str, Any]:
         """The counters and the digest, as JSON-able fields."""
