@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
 import pytest
 
 import granflow
+from granflow.inputs import read_npz
+from granflow.record.memory import MemoryRecord
+from granflow.record.reader import read_record
 
 
 @pytest.mark.parametrize(
@@ -88,3 +94,71 @@ def test_a_resume_does_not_check_how_the_run_started(monkeypatch: pytest.MonkeyP
     resumed = granflow.Simulation.from_checkpoint(blob)
     resumed.run(100)
     assert resumed.step == 300
+
+
+def _after(events: list[dict], step: int) -> list[tuple]:
+    """The run's own events after ``step``: type, step, particle ids and data (their ids
+    are the run's count, which a resumed run's own start shifts by one)."""
+    skip = ("id", "type", "step", "t", "ids")
+    return [
+        (e["type"], e["step"], tuple(e["ids"]), {k: v for k, v in e.items() if k not in skip})
+        for e in events
+        if e["id"] is not None and e["step"] > step
+    ]
+
+
+CLOGGING = ["controllers.clogs.quiet=0.02", "scene.steps=7000"]  # clogged from 4500 to 4800
+
+
+def test_a_run_resumed_inside_a_clog_logs_what_the_straight_run_logs() -> None:
+    """The clogs controller's state goes into the checkpoint: resumed at step 4600, inside
+    a clog, the run logs that clog's end at step 4800 and every event after the resume step
+    as the uninterrupted run does."""
+    scene = granflow.load_scene("small_hopper", CLOGGING)
+    straight_log, resumed_log = MemoryRecord(every=1000), MemoryRecord(every=1000)
+    straight = granflow.Simulation(scene, observers=[straight_log])
+    straight.run(4600)
+    (clogs,) = straight.controllers
+    assert clogs.clogged
+    blob = straight.checkpoint()
+    straight.run(scene.steps - straight.step)
+    expected = straight.finish()
+    resumed = granflow.Simulation.from_checkpoint(blob, observers=[resumed_log])
+    resumed.run(scene.steps - resumed.step)
+    assert resumed.finish()["state_sha256"] == expected["state_sha256"]
+    after = _after(list(straight_log.events()), 4600)
+    assert ("clog_ended", 4800, (), {}) in after
+    assert _after(list(resumed_log.events()), 4600) == after
+
+
+def test_a_run_resumed_from_its_record_writes_what_the_straight_run_writes(
+    tmp_path: Path,
+) -> None:
+    """Resumed from the checkpoint its record took at step 4600 (inside a clog, in the
+    middle of a density window, between two snapshots), the run writes the density means,
+    the snapshots and the events after the resume step that the uninterrupted run writes."""
+    overrides = [
+        *CLOGGING,
+        "observers.density.top=20",
+        "observers.snapshots.at=[0, 2000, 5000, 7000]",
+        "observers.mcap.checkpoint_every=4600",
+        "observers.mcap.frames_every=1000",
+    ]
+    scene = granflow.load_scene("small_hopper", overrides)
+    straight = granflow.Simulation(scene, output_dir=tmp_path / "straight")
+    straight.run()
+    expected = straight.finish()
+    blob = dict(read_record(tmp_path / "straight" / "run.mcap").checkpoints())[4600]
+    resumed = granflow.Simulation.from_checkpoint(blob, output_dir=tmp_path / "resumed")
+    resumed.run(scene.steps - resumed.step)
+    assert resumed.finish()["state_sha256"] == expected["state_sha256"]
+    for name in ("density.npz", "snapshots.npz"):
+        want = read_npz(tmp_path / "straight" / name, name)
+        got = read_npz(tmp_path / "resumed" / name, name)
+        assert sorted(got) == sorted(want), name
+        for key, value in want.items():
+            np.testing.assert_array_equal(got[key], value, err_msg=f"{name}: {key}")
+    straight_events = list(read_record(tmp_path / "straight" / "run.mcap").events())
+    resumed_events = list(read_record(tmp_path / "resumed" / "run.mcap").events())
+    assert ("clog_ended", 4800, (), {}) in _after(straight_events, 4600)
+    assert _after(resumed_events, 4600) == _after(straight_events, 4600)
