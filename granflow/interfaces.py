@@ -176,6 +176,14 @@ class Controller:
     def on_event(self, simulation: Simulation, event: Event) -> None:
         """Called for every event of the run."""
 
+    def checkpoint_state(self) -> dict[str, Any]:
+        """What it remembers (JSON-able values and numpy arrays), so that a resumed run goes
+        on as the uninterrupted one would: the same events, the same stop."""
+        return {}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        """Inverse of ``checkpoint_state``; called on a resumed run after ``bind``."""
+
 
 class Observer:
     """Reads the run at the steps its trigger names and at its events; never changes it.
@@ -208,3 +216,14 @@ class Observer:
 
     def end(self, simulation: Simulation, summary: dict[str, Any]) -> None:
         """Called once the run has ended, with its summary."""
+
+    def checkpoint_state(self) -> dict[str, Any]:
+        """What it has gathered (JSON-able values and numpy arrays), so that from the resume
+        step on a resumed run's observer produces what the uninterrupted run's does (a
+        partial average, the frames kept so far). The default, nothing, makes it start anew
+        on a resumed run, seeing the resume step again: a recorder's new record."""
+        return {}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        """Inverse of ``checkpoint_state``; called on a resumed run after ``bind`` and before
+        ``start``, and only when the scene gives the observer the table it had."""

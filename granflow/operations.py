@@ -6,16 +6,25 @@ At a step they are called in a fixed order: the sources, then the controllers, t
 observers, each kind in the scene's order (observers handed to the simulation in Python
 come after the scene's). While an observer's hook runs, ``reading`` names it, so that the
 run can refuse what only controllers and sources may do.
+
+A checkpoint keeps the state of every plugin the scene names, under its name. It is taken
+between steps or from an observer's hook (a recorder's), never while the sources and the
+controllers act; it says which observers had already seen its step. On a resumed run every
+plugin gets its state back, except an observer whose table changed; the observers that had
+seen the resume step with a state to carry do not see it again, while the others, which
+start anew (a recorder's new record, an observer added on resuming), do.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .build import create_plugins
+from .errors import GranflowError
 from .events import Event
 from .interfaces import Controller, Observer, Source
 from .plugins import PluginManager
@@ -29,7 +38,7 @@ NEVER = 2**62  # the step of a trigger that never fires again
 
 class Operations:
     """The run's sources, controllers and observers, and what a checkpoint keeps of them:
-    each source's state under its scene name (``sources.NAME``)."""
+    each named plugin's state under its scene name (``sources.NAME``, ...)."""
 
     def __init__(self, scene: Scene, plugins: PluginManager, observers: list[Observer]) -> None:
         sources = create_plugins(plugins, "source", scene.table("sources"), "sources")
@@ -40,8 +49,17 @@ class Operations:
         self.sources: list[Source] = list(sources.values())
         self.controllers: list[Controller] = list(controllers.values())
         self.observers: list[Observer] = [*named.values(), *observers]
-        self._stateful = {f"sources.{name}": source for name, source in sources.items()}
+        kinds = {"sources": sources, "controllers": controllers, "observers": named}
+        self._named: dict[str, Any] = {
+            f"{section}.{name}": plugin
+            for section, plugins_of in kinds.items()
+            for name, plugin in plugins_of.items()
+        }
+        self._tables = {f"{s}.{n}": t for s in kinds for n, t in scene.table(s).items()}
         self.reading: Observer | None = None  # the observer whose hook is running
+        self._acting = False  # sources and controllers are being serviced
+        self._observing: int | None = None  # index of the observer being serviced
+        self._caught_up: set[int] = set()  # observers that saw the resume step before
         self._host: Simulation | None = None
 
     def _each_observer(self, call: Callable[[Observer], object]) -> None:
@@ -71,23 +89,30 @@ class Operations:
         ]
         return min(due, default=NEVER)
 
-    def service(self, step: int, acting: bool = True) -> None:
-        """Call every plugin whose trigger fires at ``step`` (the sources and controllers
-        only if ``acting``)."""
+    def service(self, step: int, resumed: bool = False) -> None:
+        """Call every plugin whose trigger fires at ``step``; at a resumed run's first step,
+        only the observers that had not seen it."""
         host = self._host
-        for source in self.sources if acting else ():
-            if source.trigger is not None and source.trigger(step):
-                source.apply(host)
-        for controller in self.controllers if acting else ():
-            if controller.trigger is not None and controller.trigger(step):
-                controller.control(host)
+        self._acting = not resumed
         try:
-            for observer in self.observers:
+            for source in self.sources if not resumed else ():
+                if source.trigger is not None and source.trigger(step):
+                    source.apply(host)
+            for controller in self.controllers if not resumed else ():
+                if controller.trigger is not None and controller.trigger(step):
+                    controller.control(host)
+        finally:
+            self._acting = False
+        try:
+            for k, observer in enumerate(self.observers):
+                if resumed and id(observer) in self._caught_up:
+                    continue
                 if observer.trigger is not None and observer.trigger(step):
-                    self.reading = observer
+                    self.reading, self._observing = observer, k
                     observer.observe(host)
         finally:
-            self.reading = None
+            self.reading, self._observing = None, None
+            self._caught_up = set()  # from now on every observer sees every step
 
     def deliver(self, event: Event) -> None:
         """Hand ``event`` to every source, controller and observer."""
@@ -113,11 +138,46 @@ class Operations:
         self._each_observer(lambda observer: observer.end(self._host, summary))
 
     # -- checkpoints -------------------------------------------------------------------------
+    def _seen(self) -> list[Observer]:
+        """The observers that have seen the present step (all, between steps)."""
+        if self._acting:
+            raise GranflowError(
+                "a checkpoint is taken between steps or by an observer, not while the "
+                "sources and controllers act"
+            )
+        if self._observing is None:
+            return list(self.observers)
+        before = self.observers[: self._observing]
+        return before + [o for o in self.observers if id(o) in self._caught_up]
+
     def checkpoint_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-        """(JSON-able fields, arrays): each stateful plugin's state by its scene name."""
-        return {name: plugin.checkpoint_state() for name, plugin in self._stateful.items()}, {}
+        """(JSON-able fields, arrays): each named plugin's table and state, its arrays
+        apart (``NAME.KEY``), and the observers that had seen this step."""
+        seen = {id(o) for o in self._seen()}
+        meta: dict[str, Any] = {"plugins": {}, "observed": []}
+        arrays: dict[str, np.ndarray] = {}
+        for name, plugin in self._named.items():
+            state = plugin.checkpoint_state()
+            kept = {k: v for k, v in state.items() if isinstance(v, np.ndarray)}
+            arrays |= {f"{name}.{key}": value for key, value in kept.items()}
+            fields = {k: v for k, v in state.items() if k not in kept}
+            meta["plugins"][name] = {
+                "table": self._tables[name],
+                "state": fields,
+                "arrays": list(kept),
+            }
+            if name.startswith("observers.") and id(plugin) in seen:
+                meta["observed"].append(name)
+        return meta, arrays
 
     def restore_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
-        """Inverse of ``checkpoint_state``."""
-        for name, plugin in self._stateful.items():
-            plugin.restore_state(meta[name])
+        """Inverse of ``checkpoint_state``; a plugin the checkpoint lacks, or an observer
+        whose table changed, starts anew."""
+        for name, plugin in self._named.items():
+            saved = meta["plugins"].get(name)
+            if saved is None or saved["table"] != json.loads(json.dumps(self._tables[name])):
+                continue
+            state = saved["state"] | {key: arrays[f"{name}.{key}"] for key in saved["arrays"]}
+            plugin.restore_state(state)
+            if name in meta["observed"] and state:  # it has seen the resume step
+                self._caught_up.add(id(plugin))

@@ -18,7 +18,7 @@ from . import __version__, events
 from .bits import platform_key
 from .checks import StabilityChecks
 from .engine import Engine
-from .errors import PluginError
+from .errors import GranflowError, PluginError
 from .events import Event, EventLog
 from .interfaces import Observer
 from .operations import Operations
@@ -147,7 +147,7 @@ class Run:
             self.engine.prime()
         self.operations.start()
         self._emit(events.RUN_STARTED, resumed=self.resumed)
-        self._service(first=not self.resumed)
+        self._service(self.resumed)
 
     def run(self, steps: int | None = None) -> None:
         """Advance ``steps`` steps (the scene's count when None), or fewer if stopped."""
@@ -171,12 +171,12 @@ class Run:
         nxt = self.step + 1
         return min(self.checks.trigger.next_step(nxt), self.operations.next_due(nxt))
 
-    def _service(self, first: bool = True) -> None:
-        """The checks and plugins due now; a resumed run's first step was serviced before
-        its checkpoint, and only its observers, which start anew, see it again."""
-        if first and self.checks.trigger(self.step):
+    def _service(self, resumed: bool = False) -> None:
+        """The checks and plugins due now. A resumed run's first step was serviced before its
+        checkpoint: only the observers that start anew see it again."""
+        if not resumed and self.checks.trigger(self.step):
             self.checks.check(self.step)
-        self.operations.service(self.step, acting=first)
+        self.operations.service(self.step, resumed)
 
     def finish(self) -> dict[str, Any]:
         """End the run: final stability check, run-ended notifications; returns the summary."""
@@ -231,7 +231,10 @@ class Run:
     # -- checkpoints -------------------------------------------------------------------------
     def checkpoint_state(self) -> dict[str, Any]:
         """The run's own part of a checkpoint: the step and why it stopped, if it did; the
-        events, the checks and the plugins hand their own."""
+        events, the checks and the plugins hand their own. A run that has not started has
+        no forces or lists to continue from."""
+        if not self._started:
+            raise GranflowError("a run is checkpointed once it has started (start or run)")
         return {"step": self.step, "stopped": self.stopped}
 
     def restore_state(self, saved: dict[str, Any]) -> None:

@@ -162,3 +162,53 @@ def test_a_run_resumed_from_its_record_writes_what_the_straight_run_writes(
     resumed_events = list(read_record(tmp_path / "resumed" / "run.mcap").events())
     assert ("clog_ended", 4800, (), {}) in _after(straight_events, 4600)
     assert _after(resumed_events, 4600) == _after(straight_events, 4600)
+
+
+def _density_steps(sim: granflow.Simulation) -> list[int]:
+    (probe,) = (o for o in sim.observers if type(o).__name__ == "DensityProbe")
+    return probe.steps
+
+
+def test_an_observer_given_other_parameters_on_resuming_starts_anew() -> None:
+    """An observer keeps its state across a resume only with the table it had: given
+    another window (``--set observers.density.n_avg=50``) the density observer starts at the
+    resume step, sampling it, while the unchanged one goes on with the window it was in."""
+    scene = granflow.load_scene("small_hopper", ["observers.density.top=20"])
+    straight = granflow.Simulation(scene)
+    straight.run(4620)
+    blob = straight.checkpoint()
+    straight.run(200)
+    same = granflow.Simulation.from_checkpoint(blob)
+    same.run(200)
+    assert _density_steps(same) == _density_steps(straight)  # ..., 4699, 4799
+    other = scene.with_overrides(**{"observers.density.n_avg": 50})
+    changed = granflow.Simulation.from_checkpoint(blob, scene=other)
+    changed.run(200)
+    assert _density_steps(changed) == [4669, 4719, 4769, 4819]  # from 4620, windows of 50
+    assert changed.state_sha256() == straight.state_sha256()
+
+
+class Checkpointing(granflow.Controller):
+    trigger = granflow.At([20])
+
+    def control(self, simulation: granflow.Simulation) -> None:
+        simulation.checkpoint()
+
+
+class CheckpointingPlugin:
+    @granflow.hookimpl
+    def granflow_controllers(self) -> dict[str, type]:
+        return {"checkpointing": Checkpointing}
+
+
+def test_a_checkpoint_is_taken_between_steps_or_by_an_observer() -> None:
+    """Not while sources and controllers act, when some of them have seen the step and
+    some not, nor before the run has started (it has no forces to go on from)."""
+    manager = granflow.PluginManager()
+    manager.register(CheckpointingPlugin())
+    scene = granflow.load_scene("small_hopper", ["controllers.checkpointing={}"])
+    sim = granflow.Simulation(scene, manager)
+    with pytest.raises(granflow.GranflowError, match="not while the sources and controllers"):
+        sim.run(50)
+    with pytest.raises(granflow.GranflowError, match="once it has started"):
+        granflow.Simulation(granflow.load_scene("small_hopper")).checkpoint()

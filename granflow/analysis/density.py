@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -296,6 +296,24 @@ class WindowMean:
         self._means.extend(means)
         self._ends.extend(ends.tolist())
         return means
+
+    def checkpoint_state(self) -> dict[str, Any]:
+        """What it has seen, for a checkpoint: the count of fields and the windows' ends,
+        and (once it has a field) the ring of the last ``n_avg`` fields, its running sum and
+        the means so far, as arrays."""
+        state: dict[str, Any] = {"n_seen": self.n_seen, "ends": list(self._ends)}
+        if self._buf is not None:
+            state |= {"buf": self._buf.copy(), "total": self._total.copy(), "means": self.means}
+        return state
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        """Inverse of ``checkpoint_state``, on a window of the same ``n_avg`` and ``stride``."""
+        self.n_seen = int(saved["n_seen"])
+        self._ends = [int(end) for end in saved["ends"]]
+        if "buf" in saved:
+            self._buf = np.array(saved["buf"], float)
+            self._total = np.array(saved["total"], float)
+            self._means = list(np.array(saved["means"], float))
 
     @property
     def means(self) -> np.ndarray:

@@ -3,6 +3,8 @@ it; here the clogging of a hopper's outlet."""
 
 from __future__ import annotations
 
+from typing import Any
+
 from granflow import Controller, Event, Simulation
 from granflow.events import DISCHARGED
 from granflow.params import Param, declare, integer, non_negative_real, positive_real
@@ -47,3 +49,11 @@ class ClogController(Controller):
             self.clogged = True
             self.clogs += 1
             simulation.emit("clog_started", since=self.last_discharge)
+
+    def checkpoint_state(self) -> dict[str, Any]:
+        return {"last_discharge": self.last_discharge, "clogged": self.clogged, "clogs": self.clogs}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        self.last_discharge = saved["last_discharge"]
+        self.clogged = bool(saved["clogged"])
+        self.clogs = int(saved["clogs"])

@@ -60,6 +60,18 @@ class DensityProbe(Observer):
                 "density", {"axis": column.tolist(), "probe": float(column[self.probe_row])}
             )
 
+    def checkpoint_state(self) -> dict[str, Any]:
+        """The windows so far, the partial one included, and the steps they ended at."""
+        window = self.window.checkpoint_state()
+        return {"steps": list(self.steps), **{f"window.{k}": v for k, v in window.items()}}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        self.steps = [int(step) for step in saved["steps"]]
+        prefix = "window."
+        self.window.restore_state(
+            {k[len(prefix) :]: v for k, v in saved.items() if k.startswith(prefix)}
+        )
+
     @property
     def axis(self) -> np.ndarray:
         """Window means along the axis, (windows, boxes), lowest box first."""

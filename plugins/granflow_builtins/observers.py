@@ -65,6 +65,23 @@ class Snapshots(Observer):
             {"step": simulation.step, "t": simulation.time, "ids": ids, "pos": pos, "diam": diam}
         )
 
+    def checkpoint_state(self) -> dict[str, Any]:
+        """The frames kept so far: their steps and times, and each one's arrays."""
+        state: dict[str, Any] = {
+            "steps": [f["step"] for f in self.frames],
+            "times": [f["t"] for f in self.frames],
+        }
+        for k, frame in enumerate(self.frames):
+            state |= {f"{key}_{k}": frame[key] for key in ("ids", "pos", "diam")}
+        return state
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        self.frames = [
+            {"step": int(step), "t": float(t)}
+            | {key: saved[f"{key}_{k}"] for key in ("ids", "pos", "diam")}
+            for k, (step, t) in enumerate(zip(saved["steps"], saved["times"], strict=True))
+        ]
+
     def end(self, simulation: Simulation, summary: dict[str, Any]) -> None:
         if simulation.output_dir is None:
             return

@@ -58,6 +58,10 @@ class McapRecorder(Observer):
     about ``chunk_size`` bytes (uncompressed); a run killed at any moment loses at most the
     open chunk. ``frame_encoding`` is ``"protobuf"`` (what Rerun's MCAP import reads) or
     ``"json"`` (foxglove's JSON form, which Rerun keeps only as raw messages).
+
+    A resumed run's recorder starts a new record and carries nothing from the checkpoint:
+    its first frame and statistics are those of the resume step (``outflow_rate`` NaN, as at
+    any record's first sample), and what follows is what the uninterrupted run records.
     """
 
     @declare(

@@ -39,7 +39,8 @@ class RerunRecorder(Observer):
     the same data also goes to that viewer; one that is closed or never connects costs the
     run nothing. The file is readable while the run goes on and complete once the run has
     ended; a write the disk refuses ends the run with an OSError naming the file. Nothing
-    runs on the steps between two of its trigger steps.
+    runs on the steps between two of its trigger steps. A resumed run's recorder starts a new
+    recording, carrying nothing from the checkpoint, at the resume step.
     """
 
     @declare(
