@@ -46,9 +46,9 @@ class Run:
         self.step = 0
         self.stopped: str | None = None  # why the run ended before its steps (``stop``)
         self.resumed = False
-        self.events = EventLog(self._deliver)
         self.checks = StabilityChecks(system, engine)
         self.operations = Operations(self.scene, plugins, observers)
+        self.events = EventLog(self.operations.deliver)
         self._host = host
         self._started = False
         self._finished: dict[str, Any] | None = None
@@ -58,7 +58,6 @@ class Run:
 
     def bind(self) -> None:
         """Bind the plugins to the simulation (once the engine has its walls)."""
-        self.engine.neighbours.invalidate()
         self.operations.bind(self._host)
 
     @property
@@ -125,9 +124,6 @@ class Run:
     def note(self, kind: str, **data: Any) -> Event:
         """An event about the run rather than of it, now."""
         return self.events.note(kind, self.step, self.time, data)
-
-    def _deliver(self, event: Event) -> None:
-        self.operations.deliver(event)
 
     def stop(self, reason: str) -> None:
         """End the run early, after the step now being serviced."""

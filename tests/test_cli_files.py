@@ -58,6 +58,7 @@ def test_a_damaged_checkpoint_is_a_value_error(tmp_path: Path, how: str) -> None
     import granflow
 
     sim = granflow.Simulation(granflow.load_scene("small_hopper", ["particles.count=10"]))
+    sim.start()  # a run is checkpointed once it has started
     path = tmp_path / "checkpoint.npz"
     path.write_bytes(sim.checkpoint())
     _damage(path, how)
