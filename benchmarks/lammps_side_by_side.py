@@ -44,7 +44,7 @@ from typing import Any  # noqa: E402
 import numpy as np  # noqa: E402
 
 import granflow  # noqa: E402
-from granflow.export import export_lammps  # noqa: E402
+from granflow.export import Exportable, export_lammps  # noqa: E402
 from granflow.triggers import Periodic  # noqa: E402
 
 
@@ -238,7 +238,7 @@ def side_by_side(
     exports = []
     for every in [500] if delete_every is None else delete_every:
         info = export_lammps(
-            sim,
+            Exportable.of(sim),
             out / f"delete_{every or 'outlet'}",
             steps,
             kn_tolerance=kn_tolerance,

@@ -115,7 +115,8 @@ def test_no_springs_no_history_cost(benchmark: Any, n: int) -> None:
     }
     costs = timed(benchmark, lambda: compare(variants, steps_for(n)))
     report(benchmark, costs, "no_springs", n)
-    bare, idle = variants["no_springs"].pairs, variants["history_machinery_idle"].pairs
+    bare = variants["no_springs"].engine.pairs
+    idle = variants["history_machinery_idle"].engine.pairs
     assert bare.history_columns == () and bare.history == {} and len(bare.keys) == 0
     assert idle.history_columns == ("idle",) and len(idle.keys) == idle.size > 0
     # the idle law changes nothing; contacts come in key order, so sums differ in rounding
@@ -164,10 +165,11 @@ def test_no_walls_no_wall_cost(benchmark: Any, n: int) -> None:
     costs = timed(benchmark, lambda: compare(variants, steps_for(n)))
     report(benchmark, costs, "no_walls", n)
     bare = variants["no_walls"]
-    assert bare.state.n_walls == 0 and bare.lines is None and len(bare.contact_groups) == 1
+    assert bare.state.n_walls == 0 and bare.engine.lines is None
+    assert len(bare.engine.contact_groups) == 1
     assert variants["particle_walls_out_of_reach"].state.n_walls > 0
-    assert variants["line_walls_out_of_reach"].lines is not None
-    assert variants["line_walls_out_of_reach"].lines.size == 0  # nothing near a wall
+    lines = variants["line_walls_out_of_reach"].engine.lines
+    assert lines is not None and lines.size == 0  # nothing near a wall
     hashes = {sim.state.sha256() for sim in variants.values()}
     assert len(hashes) == 1  # walls out of reach change nothing
 
