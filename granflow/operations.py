@@ -50,7 +50,7 @@ class Operations:
         self.controllers: list[Controller] = list(controllers.values())
         self.observers: list[Observer] = [*named.values(), *observers]
         kinds = {"sources": sources, "controllers": controllers, "observers": named}
-        self._named: dict[str, Any] = {
+        self._named: dict[str, Source | Controller | Observer] = {
             f"{section}.{name}": plugin
             for section, plugins_of in kinds.items()
             for name, plugin in plugins_of.items()
