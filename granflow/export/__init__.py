@@ -1,8 +1,8 @@
 """Exports of a built scene to other codes' input formats (no other code is imported)."""
 
+from .exportable import Exportable
 from .lammps import (
     AtomType,
-    Exportable,
     LammpsExportInfo,
     LammpsTypes,
     export_lammps,

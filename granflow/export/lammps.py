@@ -46,76 +46,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import __version__
-from ..build import create_force_laws, create_integrator, create_plugins, masses
+from ..build import masses
 from ..errors import SceneError
-from ..interfaces import ForceLaw, Integrator, Source, WallSet
-from ..plugins import PluginManager, default_manager
-from ..scene import Scene
-from ..state import ParticleState
-from ..system import System
+from .exportable import Exportable
 from .lammps_model import FrozenDiscs, NormalModel, num
 from .lammps_plugins import force_model, integrator_fix, sinks, wall_discs
 
-if TYPE_CHECKING:
-    from ..simulation import Simulation
-
 LAMMPS_UNITS = {"paper": "lj", "si": "si"}
 DEFAULT_KN_TOLERANCE = 0.0025
-
-
-@dataclass(frozen=True)
-class Exportable:
-    """What an export reads: the scene, its particles and walls, and the plugins that act
-    on them (force laws, integrator, sources), with the step the particles are at and
-    whether exact line walls are present."""
-
-    scene: Scene
-    plugins: PluginManager
-    state: ParticleState
-    walls: WallSet
-    force_laws: list[ForceLaw]
-    integrator: Integrator
-    sources: list[Source]
-    step: int = 0
-    line_walls: bool = False
-
-    @classmethod
-    def build(cls, scene: Scene, plugins: PluginManager | None = None) -> Exportable:
-        """``scene`` as granflow builds it at step 0: walls, particles and plugins, and
-        nothing of a run (no contact lists, no observers)."""
-        plugins = plugins or default_manager()
-        system = System.build(scene, plugins)
-        sources = create_plugins(plugins, "source", scene.table("sources"), "sources")
-        return cls(
-            scene,
-            plugins,
-            system.state,
-            system.walls,
-            create_force_laws(scene, plugins),
-            create_integrator(scene, plugins),
-            list(sources.values()),
-            line_walls=bool(len(system.walls.seg_a)),
-        )
-
-    @classmethod
-    def of(cls, sim: Simulation) -> Exportable:
-        """A simulation as it stands now (its particles at its present step)."""
-        return cls(
-            sim.scene,
-            sim.plugins,
-            sim.state,
-            sim.system.walls,
-            sim.engine.force_laws,
-            sim.engine.integrator,
-            sim.sources,
-            sim.step,
-            bool(sim.engine.line_walls),
-        )
 
 
 @dataclass(frozen=True)

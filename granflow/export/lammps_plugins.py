@@ -13,7 +13,7 @@ from ..errors import SceneError
 from .lammps_model import Evaporate, FrozenDiscs, LammpsContact, NotExpressible, PairModel
 
 if TYPE_CHECKING:
-    from .lammps import Exportable
+    from .exportable import Exportable
 
 
 def class_path(plugin: object) -> str:
