@@ -1,8 +1,8 @@
 """granflow: two-dimensional granular flow by the discrete element method.
 
-The core knows no force law: force laws, wall models, integrators, sources/sinks and
-observers are plugins (see ``granflow.interfaces`` and ``granflow.hookspec``); recorders are
-observers of the type ``granflow.Recorder``.
+The core knows no force law: force laws, wall models, integrators, sources/sinks,
+controllers and observers are plugins (see ``granflow.interfaces`` and ``granflow.hookspec``);
+recorders are observers of the type ``granflow.Recorder``.
 """
 
 __version__ = "0.1.0"
@@ -14,6 +14,7 @@ from .errors import GranflowError, InstabilityError, PluginError, SceneError  # 
 from .events import Event  # noqa: E402
 from .hookspec import hookimpl  # noqa: E402
 from .interfaces import (  # noqa: E402
+    Controller,
     ForceLaw,
     Integrator,
     Observer,
@@ -26,6 +27,7 @@ from .plugins import PluginManager, default_manager  # noqa: E402
 from .record.recorder import LiveRecorder, Recorder  # noqa: E402
 from .scene import Scene  # noqa: E402
 from .simulation import Simulation  # noqa: E402
+from .system import System  # noqa: E402
 from .triggers import After, And, At, Or, Periodic  # noqa: E402
 
 
@@ -47,6 +49,7 @@ __all__ = [
     "And",
     "At",
     "ContactBatch",
+    "Controller",
     "Event",
     "ForceLaw",
     "GranflowError",
@@ -64,6 +67,7 @@ __all__ = [
     "Segment",
     "Simulation",
     "Source",
+    "System",
     "WallModel",
     "WallSet",
     "__version__",

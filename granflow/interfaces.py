@@ -1,4 +1,4 @@
-"""The base classes the five kinds of plugin implement.
+"""The base classes the six kinds of plugin implement.
 
 Every built-in and every user plugin subclasses one of these and is published by a hook in
 ``granflow.hookspec``; the plugin manager refuses a class that does not. They are abstract:
@@ -158,11 +158,44 @@ class Source(ABC):
         """Inverse of ``checkpoint_state``."""
 
 
+class Controller(ABC):
+    """Decides the course of a run from what it sees: emits events of the run
+    (``simulation.emit``) and ends it (``simulation.stop``), at the steps its trigger names
+    and at its events. It moves no particle (inserting and removing is a ``Source``'s).
+    Each step, controllers are called after the sources and before the observers. Every
+    callback has a default that does nothing, so none is abstract."""
+
+    trigger: Trigger | None = None
+
+    def bind(self, simulation: Simulation) -> None:
+        """Called once when the simulation is built, before anything runs or is written."""
+
+    def control(self, simulation: Simulation) -> None:
+        """Called at each step the trigger fires."""
+
+    def on_event(self, simulation: Simulation, event: Event) -> None:
+        """Called for every event of the run."""
+
+    def checkpoint_state(self) -> dict[str, Any]:
+        """What it remembers (JSON-able values and numpy arrays), so that a resumed run goes
+        on as the uninterrupted one would: the same events, the same stop."""
+        return {}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        """Inverse of ``checkpoint_state``; called on a resumed run after ``bind``."""
+
+
 class Observer(ABC):
     """Reads the run at the steps its trigger names and at its events; never changes it.
 
-    Every callback has a default that does nothing: an observer overrides the ones it needs
-    (``observe`` with a ``trigger``, ``on_event``, ``end``, ...), so none is abstract."""
+    The run holds observers to it: while an observer's hook runs, the simulation refuses to
+    emit an event, stop the run, insert or discharge particles or change the walls
+    (``PluginError``, naming the observer); what may do so is a ``Controller`` or a
+    ``Source``. An observer may ``publish`` measurements and ``note`` what it did (a
+    checkpoint written), which change nothing of the run. The arrays it reads are the
+    run's own: it copies what it keeps and writes none. Every callback has a default that
+    does nothing: an observer overrides the ones it needs (``observe`` with a ``trigger``,
+    ``on_event``, ``end``, ...), so none is abstract."""
 
     trigger: Trigger | None = None
 
@@ -185,3 +218,14 @@ class Observer(ABC):
 
     def end(self, simulation: Simulation, summary: dict[str, Any]) -> None:
         """Called once the run has ended, with its summary."""
+
+    def checkpoint_state(self) -> dict[str, Any]:
+        """What it has gathered (JSON-able values and numpy arrays), so that from the resume
+        step on a resumed run's observer produces what the uninterrupted run's does (a
+        partial average, the frames kept so far). The default, nothing, makes it start anew
+        on a resumed run, seeing the resume step again: a recorder's new record."""
+        return {}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        """Inverse of ``checkpoint_state``; called on a resumed run after ``bind`` and before
+        ``start``, and only when the scene gives the observer the table it had."""

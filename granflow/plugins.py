@@ -13,7 +13,7 @@ import pluggy
 
 from . import hookspec
 from .errors import PluginError, SceneError
-from .interfaces import ForceLaw, Integrator, Observer, Source, WallModel
+from .interfaces import Controller, ForceLaw, Integrator, Observer, Source, WallModel
 from .params import parameters_of
 from .registry import Registry, one_line, unfit
 
@@ -41,6 +41,7 @@ KINDS: dict[str, Kind] = {
     "wall_model": Kind("granflow_wall_models", WallModel, "walls", key="model"),
     "integrator": Kind("granflow_integrators", Integrator, "integrator", key="name"),
     "source": Kind("granflow_sources", Source, "sources"),
+    "controller": Kind("granflow_controllers", Controller, "controllers"),
     "observer": Kind("granflow_observers", Observer, "observers"),
     "recorder": Kind("granflow_recorders", Observer),  # named in a scene as observers
 }

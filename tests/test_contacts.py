@@ -12,8 +12,8 @@ import granflow
 def pairs() -> granflow.ContactBatch:
     sim = granflow.Simulation(granflow.load_scene("small_hopper"))
     sim.run(200)
-    assert sim.pairs.size
-    return sim.pairs
+    assert sim.engine.pairs.size
+    return sim.engine.pairs
 
 
 @pytest.mark.parametrize("name", ["fn", "ft"])

@@ -18,7 +18,7 @@ from test_export_lammps_pinned import exported, pinned_scene
 
 import granflow
 from granflow.errors import PluginError, SceneError
-from granflow.export import write_lammps
+from granflow.export import Exportable, write_lammps
 from granflow.export.lammps_model import LammpsContact, NormalModel, NotExpressible
 
 CORE = Path(granflow.__file__).parent
@@ -61,10 +61,10 @@ def test_a_subclass_of_hertz_exports_as_hertz(tmp_path):
     forces = base.table("forces")
     user = {"softer_hertz": forces["hertz"], **without(forces, "hertz")}
     manager = manager_with("force_law", {"softer_hertz": SofterHertz})
-    sim = granflow.Simulation(base.with_overrides(forces=user), plugins=manager)
+    sim = Exportable.build(base.with_overrides(forces=user), plugins=manager)
     assert type(sim.force_laws[0]) is SofterHertz
     assert exported(sim, tmp_path / "user") == exported(
-        granflow.Simulation(base), tmp_path / "builtin"
+        Exportable.build(base), tmp_path / "builtin"
     )
 
 
@@ -81,8 +81,8 @@ def test_a_user_law_exports_through_its_mapping(tmp_path):
         return LammpsContact(normal=NormalModel("hooke", law.k, "k"))
 
     manager = manager_with("force_law", {"spring": Spring}, {Spring: spring})
-    user = granflow.Simulation(pinned_scene(forces={"spring": {"k": 5000.0}}), plugins=manager)
-    builtin = granflow.Simulation(pinned_scene(forces={"hooke": {"k": 5000.0}}))
+    user = Exportable.build(pinned_scene(forces={"spring": {"k": 5000.0}}), plugins=manager)
+    builtin = Exportable.build(pinned_scene(forces={"hooke": {"k": 5000.0}}))
     assert exported(user, tmp_path / "user") == exported(builtin, tmp_path / "builtin")
 
 
@@ -113,7 +113,7 @@ def says_not_this(law: Unmapped) -> LammpsContact:
 def test_a_law_that_cannot_be_expressed_is_refused_in_one_line(tmp_path, mapping, field, reason):
     mappings = {Unmapped: mapping} if mapping else None
     manager = manager_with("force_law", {"user": Unmapped}, mappings)
-    sim = granflow.Simulation(pinned_scene(**{"forces.user": {}}), plugins=manager)
+    sim = Exportable.build(pinned_scene(**{"forces.user": {}}), plugins=manager)
     with pytest.raises(SceneError) as err:
         write_lammps(sim, tmp_path)
     message = str(err.value)
@@ -126,9 +126,8 @@ def test_a_law_that_cannot_be_expressed_is_refused_in_one_line(tmp_path, mapping
 
 def test_the_outlet_gate_is_refused_naming_its_parameter(tmp_path):
     scene = granflow.load_scene("small_hopper", ["sources.outlet.opens_at=0.01"])
-    sim = granflow.Simulation(scene)
     with pytest.raises(SceneError) as err:
-        write_lammps(sim, tmp_path)
+        write_lammps(Exportable.build(scene), tmp_path)
     assert err.value.field == "sources.outlet.opens_at"
     assert "granflow_builtins.sources.Outlet: the gate is a line wall" in str(err.value)
 
@@ -140,9 +139,7 @@ def test_an_integrator_names_its_fix(tmp_path):
     manager = manager_with(
         "integrator", {"limited_verlet": LimitedVerlet}, {LimitedVerlet: lambda _: "nve/limit 0.1"}
     )
-    sim = granflow.Simulation(
-        pinned_scene(**{"integrator.name": "limited_verlet"}), plugins=manager
-    )
+    sim = Exportable.build(pinned_scene(**{"integrator.name": "limited_verlet"}), plugins=manager)
     script = write_lammps(sim, tmp_path).read_text()
     assert "\nfix integrate free nve/limit 0.1\n" in script
 
@@ -150,7 +147,7 @@ def test_an_integrator_names_its_fix(tmp_path):
 def test_a_class_mapped_twice_is_refused_naming_both(tmp_path):
     manager = manager_with("force_law", {}, {Hertz: lambda law: LammpsContact()})
     with pytest.raises(PluginError) as err:
-        write_lammps(granflow.Simulation(pinned_scene(), plugins=manager), tmp_path)
+        write_lammps(Exportable.build(pinned_scene(), plugins=manager), tmp_path)
     assert str(err.value) == (
         "the LAMMPS mapping of granflow_builtins.forces.Hertz is provided by both "
         "builtins = granflow_builtins and user-plugins"
@@ -160,7 +157,7 @@ def test_a_class_mapped_twice_is_refused_naming_both(tmp_path):
 def test_two_laws_filling_one_sub_model_are_refused(tmp_path):
     scene = pinned_scene(**{"forces.second_dashpot": {"gamma": 10.0}})
     manager = manager_with("force_law", {"second_dashpot": NormalDashpot})
-    sim = granflow.Simulation(scene, plugins=manager)
+    sim = Exportable.build(scene, plugins=manager)
     with pytest.raises(SceneError, match=r"one normal damping per pair \(forces.normal_dashpot"):
         write_lammps(sim, tmp_path)
 
@@ -188,8 +185,8 @@ for name, overrides in [
     granflow.Simulation(granflow.load_scene(name, overrides)).run()
 print(sorted(m for m in sys.modules if m.startswith("granflow.export")))
 print("granflow_builtins.lammps" in sys.modules)
-from granflow.export import write_lammps
-write_lammps(granflow.Simulation(granflow.load_scene("small_hopper")), sys.argv[1])
+from granflow.export import Exportable, write_lammps
+write_lammps(Exportable.build(granflow.load_scene("small_hopper")), sys.argv[1])
 print("granflow_builtins.lammps" in sys.modules)
 """
 

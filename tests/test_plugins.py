@@ -86,13 +86,13 @@ def test_a_user_plugin_is_found_through_its_entry_point(
     sim = granflow.Simulation(scene, plugins=manager)
     assert "Stiction" in sim.summary()["force_laws"]
     sim.run(2500)  # the discs are touching now
-    assert sim.pairs.touch.any()
-    assert np.all(sim.pairs.ft[sim.pairs.touch] == -2.0)
+    assert sim.engine.pairs.touch.any()
+    assert np.all(sim.engine.pairs.ft[sim.engine.pairs.touch] == -2.0)
 
 
 HOOKS = (
-    "granflow_force_laws, granflow_integrators, granflow_lammps_mappings, granflow_observers, "
-    "granflow_recorders, granflow_sources, granflow_wall_models"
+    "granflow_controllers, granflow_force_laws, granflow_integrators, granflow_lammps_mappings, "
+    "granflow_observers, granflow_recorders, granflow_sources, granflow_wall_models"
 )
 
 

@@ -7,7 +7,6 @@ import warnings
 
 from ..outputs import check_writable_folder, default_folder
 from ..scene import Scene
-from ..simulation import Simulation
 from .common import add_set_option
 
 
@@ -29,16 +28,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def handle(args: argparse.Namespace) -> int:
     """Build the scene and write it for LAMMPS; say how to run it."""
-    from ..export import write_lammps
+    from ..export import Exportable, write_lammps
 
     scene = Scene.load(args.scene, args.overrides)
     out = args.out if args.out is not None else default_folder("lammps", scene.name, "scene.name")
     check_writable_folder(out)
-    sim = Simulation(scene)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the exported run does its own checking
         script = write_lammps(
-            sim,
+            Exportable.build(scene),
             out,
             steps=args.steps,
             kn_tolerance=args.kn_tolerance,

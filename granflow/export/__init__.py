@@ -1,5 +1,6 @@
-"""Exports of a built simulation to other codes' input formats (no other code is imported)."""
+"""Exports of a built scene to other codes' input formats (no other code is imported)."""
 
+from .exportable import Exportable
 from .lammps import (
     AtomType,
     LammpsExportInfo,
@@ -20,6 +21,7 @@ from .lammps_model import (
 __all__ = [
     "AtomType",
     "Evaporate",
+    "Exportable",
     "FrozenDiscs",
     "LammpsContact",
     "LammpsExportInfo",

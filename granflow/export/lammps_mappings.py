@@ -17,7 +17,7 @@ from .lammps_model import Evaporate, FrozenDiscs, LammpsContact, NotExpressible,
 
 if TYPE_CHECKING:
     from ..plugins import PluginManager
-    from ..simulation import Simulation
+    from .exportable import Exportable
 
 HOOK = "granflow_lammps_mappings"
 
@@ -67,7 +67,7 @@ class LammpsMappings:
         return part
 
 
-def force_model(sim: Simulation, mappings: LammpsMappings) -> PairModel:
+def force_model(sim: Exportable, mappings: LammpsMappings) -> PairModel:
     """The ``pair_style granular`` model composed from every force law's part."""
     tables = sim.scene.table("forces")
     registry = sim.plugins.registry("force_law")
@@ -83,7 +83,7 @@ def force_model(sim: Simulation, mappings: LammpsMappings) -> PairModel:
     return PairModel.compose(parts)
 
 
-def wall_discs(sim: Simulation, mappings: LammpsMappings) -> FrozenDiscs | None:
+def wall_discs(sim: Exportable, mappings: LammpsMappings) -> FrozenDiscs | None:
     """What the scene's wall model says its discs are (None: the scene has no walls)."""
     walls = sim.walls
     if not len(walls.disc_pos) and not len(walls.seg_a):
@@ -99,13 +99,13 @@ def wall_discs(sim: Simulation, mappings: LammpsMappings) -> FrozenDiscs | None:
     return discs
 
 
-def integrator_fix(sim: Simulation, mappings: LammpsMappings) -> str:
+def integrator_fix(sim: Exportable, mappings: LammpsMappings) -> str:
     """The style of the LAMMPS fix that integrates as the scene's integrator does."""
     name = sim.scene.table("integrator").get("name")
     return mappings.part(sim.integrator, "integrator", "integrator.name", name, str)
 
 
-def sinks(sim: Simulation, mappings: LammpsMappings) -> list[Evaporate]:
+def sinks(sim: Exportable, mappings: LammpsMappings) -> list[Evaporate]:
     """What each of the scene's sources says it is: a deletion of fallen particles."""
     tables = sim.scene.table("sources")
     return [

@@ -1,4 +1,4 @@
-"""Observers that measure: the paper's local density along the axis, and clogging."""
+"""Observers that measure: the paper's local density along the axis."""
 
 from __future__ import annotations
 
@@ -6,12 +6,11 @@ from typing import Any
 
 import numpy as np
 
-from granflow import Event, Observer, Simulation
+from granflow import Observer, Simulation
 from granflow.analysis import BOX, AxisColumn, WindowMean
 from granflow.errors import require
-from granflow.events import DISCHARGED
 from granflow.io import atomic_write
-from granflow.params import Param, declare, integer, non_negative_real, positive_real, text
+from granflow.params import Param, declare, integer, positive_real, text
 from granflow.triggers import Periodic
 
 
@@ -61,6 +60,18 @@ class DensityProbe(Observer):
                 "density", {"axis": column.tolist(), "probe": float(column[self.probe_row])}
             )
 
+    def checkpoint_state(self) -> dict[str, Any]:
+        """The windows so far, the partial one included, and the steps they ended at."""
+        window = self.window.checkpoint_state()
+        return {"steps": list(self.steps), **{f"window.{k}": v for k, v in window.items()}}
+
+    def restore_state(self, saved: dict[str, Any]) -> None:
+        self.steps = [int(step) for step in saved["steps"]]
+        prefix = "window."
+        self.window.restore_state(
+            {k[len(prefix) :]: v for k, v in saved.items() if k.startswith(prefix)}
+        )
+
     @property
     def axis(self) -> np.ndarray:
         """Window means along the axis, (windows, boxes), lowest box first."""
@@ -85,44 +96,3 @@ class DensityProbe(Observer):
             "n_avg": np.array(self.n_avg),
         }
         atomic_write(simulation.output_dir / self.file, lambda f: np.savez_compressed(f, **arrays))
-
-
-class ClogDetector(Observer):
-    """Logs ``clog_started`` when no particle has left for ``quiet`` seconds while particles
-    remain (after the first discharge, so the initial fall is not a clog), and
-    ``clog_ended`` when the flow resumes. With ``stop_after`` > 0 a clog that lasts that
-    long is a jam and ends the run: a jammed hopper has nothing more to show. Checks every
-    ``every`` steps."""
-
-    @declare(
-        quiet=Param(positive_real, "a clog: no particle has left for this long", "s"),
-        every=Param(integer(low=1), "steps between checks"),
-        stop_after=Param(non_negative_real, "end the run once clogged this long (0: never)", "s"),
-    )
-    def __init__(self, quiet: float = 0.5, every: int = 100, stop_after: float = 0.0) -> None:
-        self.quiet = quiet
-        self.stop_after = stop_after
-        self.trigger = Periodic(every)
-        self.last_discharge: float | None = None
-        self.clogged = False
-        self.clogs = 0
-
-    def on_event(self, simulation: Simulation, event: Event) -> None:
-        if event.type != DISCHARGED:
-            return
-        self.last_discharge = event.t
-        if self.clogged:
-            self.clogged = False
-            simulation.emit("clog_ended")
-
-    def observe(self, simulation: Simulation) -> None:
-        if self.last_discharge is None or simulation.state.n_alive == 0:
-            return
-        quiet_for = simulation.time - self.last_discharge
-        if self.clogged:
-            if 0 < self.stop_after <= quiet_for:
-                simulation.stop(f"jammed: no particle has left for {self.stop_after:g} s")
-        elif quiet_for >= self.quiet:
-            self.clogged = True
-            self.clogs += 1
-            simulation.emit("clog_started", since=self.last_discharge)

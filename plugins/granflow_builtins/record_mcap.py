@@ -53,6 +53,10 @@ class McapRecorder(Recorder):
     about ``chunk_size`` bytes (uncompressed); a run killed at any moment loses at most the
     open chunk. ``frame_encoding`` is ``"protobuf"`` (what Rerun's MCAP import reads) or
     ``"json"`` (foxglove's JSON form, which Rerun keeps only as raw messages).
+
+    A resumed run's recorder starts a new record and carries nothing from the checkpoint:
+    its first frame and statistics are those of the resume step (``outflow_rate`` NaN, as at
+    any record's first sample), and what follows is what the uninterrupted run records.
     """
 
     @declare(
@@ -213,7 +217,7 @@ class McapRecorder(Recorder):
 
     def _write_segments(self, sim: Simulation) -> None:
         assert self.writer is not None
-        segments = sim.line_walls
+        segments = sim.engine.line_walls
         self.writer.write_segments(sim.step, sim.time, segments)
         self._segments_seen = line_walls_key(sim)
 

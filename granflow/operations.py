@@ -1,0 +1,183 @@
+"""The plugins a run services: its sources, controllers and observers, each made from its
+scene table (``[sources.NAME]``, ``[controllers.NAME]``, ``[observers.NAME]``) and called at
+the steps its trigger names, at every event and at the run's start and end.
+
+At a step they are called in a fixed order: the sources, then the controllers, then the
+observers, each kind in the scene's order (observers handed to the simulation in Python
+come after the scene's). While an observer's hook runs, ``reading`` names it, so that the
+run can refuse what only controllers and sources may do.
+
+A checkpoint keeps the state of every plugin the scene names, under its name. It is taken
+between steps or from an observer's hook (a recorder's), never while the sources and the
+controllers act; it says which observers had already seen its step. On a resumed run every
+plugin gets its state back, except an observer whose table changed; the observers that had
+seen the resume step with a state to carry do not see it again, while the others, which
+start anew (a recorder's new record, an observer added on resuming), do.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .build import create_plugins
+from .errors import GranflowError
+from .events import Event
+from .interfaces import Controller, Observer, Source
+from .plugins import PluginManager
+from .scene import Scene
+
+if TYPE_CHECKING:
+    from .simulation import Simulation
+
+NEVER = 2**62  # the step of a trigger that never fires again
+
+
+class Operations:
+    """The run's sources, controllers and observers, and what a checkpoint keeps of them:
+    each named plugin's state under its scene name (``sources.NAME``, ...)."""
+
+    def __init__(self, scene: Scene, plugins: PluginManager, observers: list[Observer]) -> None:
+        sources = create_plugins(plugins, "source", scene.table("sources"), "sources")
+        controllers = create_plugins(
+            plugins, "controller", scene.table("controllers"), "controllers"
+        )
+        named = create_plugins(plugins, "observer", scene.table("observers"), "observers")
+        self.sources: list[Source] = list(sources.values())
+        self.controllers: list[Controller] = list(controllers.values())
+        self.observers: list[Observer] = [*named.values(), *observers]
+        kinds = {"sources": sources, "controllers": controllers, "observers": named}
+        self._named: dict[str, Source | Controller | Observer] = {
+            f"{section}.{name}": plugin
+            for section, plugins_of in kinds.items()
+            for name, plugin in plugins_of.items()
+        }
+        self._tables = {f"{s}.{n}": t for s in kinds for n, t in scene.table(s).items()}
+        self.reading: Observer | None = None  # the observer whose hook is running
+        self._acting = False  # sources and controllers are being serviced
+        self._observing: int | None = None  # index of the observer being serviced
+        self._caught_up: set[int] = set()  # observers that saw the resume step before
+        self._host: Simulation | None = None
+
+    def _each_observer(self, call: Callable[[Observer], object]) -> None:
+        """``call`` each observer with ``reading`` naming it (restored after: a publish
+        reaches the others from inside one observer's hook)."""
+        outer = self.reading
+        try:
+            for observer in self.observers:
+                self.reading = observer
+                call(observer)
+        finally:
+            self.reading = outer
+
+    def bind(self, host: Simulation) -> None:
+        """Bind every plugin to the simulation it serves (once, before anything runs)."""
+        self._host = host
+        for plugin in (*self.sources, *self.controllers):
+            plugin.bind(host)
+        self._each_observer(lambda observer: observer.bind(host))
+
+    def next_due(self, step: int) -> int:
+        """The first step >= ``step`` at which some trigger fires."""
+        due = [
+            n
+            for item in (*self.sources, *self.controllers, *self.observers)
+            if item.trigger is not None and (n := item.trigger.next_step(step)) is not None
+        ]
+        return min(due, default=NEVER)
+
+    def service(self, step: int, resumed: bool = False) -> None:
+        """Call every plugin whose trigger fires at ``step``; at a resumed run's first step,
+        only the observers that had not seen it."""
+        host = self._host
+        self._acting = not resumed
+        try:
+            for source in self.sources if not resumed else ():
+                if source.trigger is not None and source.trigger(step):
+                    source.apply(host)
+            for controller in self.controllers if not resumed else ():
+                if controller.trigger is not None and controller.trigger(step):
+                    controller.control(host)
+        finally:
+            self._acting = False
+        try:
+            for k, observer in enumerate(self.observers):
+                if resumed and id(observer) in self._caught_up:
+                    continue
+                if observer.trigger is not None and observer.trigger(step):
+                    self.reading, self._observing = observer, k
+                    observer.observe(host)
+        finally:
+            self.reading, self._observing = None, None
+            self._caught_up = set()  # from now on every observer sees every step
+
+    def deliver(self, event: Event) -> None:
+        """Hand ``event`` to every source, controller and observer."""
+        host, outer = self._host, self.reading
+        self.reading = None  # they may act, even on a note an observer made
+        try:
+            for plugin in (*self.sources, *self.controllers):
+                plugin.on_event(host, event)
+        finally:
+            self.reading = outer
+        self._each_observer(lambda observer: observer.on_event(host, event))
+
+    def publish(self, topic: str, values: dict[str, Any]) -> None:
+        """Hand a measurement to every observer (recorders keep them)."""
+        self._each_observer(lambda observer: observer.on_publish(self._host, topic, values))
+
+    def start(self) -> None:
+        """Tell the observers the run starts."""
+        self._each_observer(lambda observer: observer.start(self._host))
+
+    def end(self, summary: dict[str, Any]) -> None:
+        """Tell the observers the run has ended, with its summary."""
+        self._each_observer(lambda observer: observer.end(self._host, summary))
+
+    # -- checkpoints -------------------------------------------------------------------------
+    def _seen(self) -> list[Observer]:
+        """The observers that have seen the present step (all, between steps)."""
+        if self._acting:
+            raise GranflowError(
+                "a checkpoint is taken between steps or by an observer, not while the "
+                "sources and controllers act"
+            )
+        if self._observing is None:
+            return list(self.observers)
+        before = self.observers[: self._observing]
+        return before + [o for o in self.observers if id(o) in self._caught_up]
+
+    def checkpoint_state(self) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+        """(JSON-able fields, arrays): each named plugin's table and state, its arrays
+        apart (``NAME.KEY``), and the observers that had seen this step."""
+        seen = {id(o) for o in self._seen()}
+        meta: dict[str, Any] = {"plugins": {}, "observed": []}
+        arrays: dict[str, np.ndarray] = {}
+        for name, plugin in self._named.items():
+            state = plugin.checkpoint_state()
+            kept = {k: v for k, v in state.items() if isinstance(v, np.ndarray)}
+            arrays |= {f"{name}.{key}": value for key, value in kept.items()}
+            fields = {k: v for k, v in state.items() if k not in kept}
+            meta["plugins"][name] = {
+                "table": self._tables[name],
+                "state": fields,
+                "arrays": list(kept),
+            }
+            if name.startswith("observers.") and id(plugin) in seen:
+                meta["observed"].append(name)
+        return meta, arrays
+
+    def restore_state(self, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+        """Inverse of ``checkpoint_state``; a plugin the checkpoint lacks, or an observer
+        whose table changed, starts anew."""
+        for name, plugin in self._named.items():
+            saved = meta["plugins"].get(name)
+            if saved is None or saved["table"] != json.loads(json.dumps(self._tables[name])):
+                continue
+            state = saved["state"] | {key: arrays[f"{name}.{key}"] for key in saved["arrays"]}
+            plugin.restore_state(state)
+            if name in meta["observed"] and state:  # it has seen the resume step
+                self._caught_up.add(id(plugin))
