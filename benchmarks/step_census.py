@@ -177,7 +177,7 @@ def census(
     ``key=value``) after ``warmup`` steps, then the counts per step of the ``steps`` steps
     that follow."""
     scene = granflow.load_scene(name, list(overrides))
-    scene.data["observers"] = {}
+    scene = scene.with_overrides(observers={})
     sim = granflow.Simulation(scene)
     sim.run(WARMUP.get(name, DEFAULT_WARMUP) if warmup is None else warmup)
     tick = time.perf_counter()

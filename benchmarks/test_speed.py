@@ -27,7 +27,7 @@ TINY = {
 
 def _simulation(name: str, tiny: bool, overrides: tuple[str, ...] = ()) -> granflow.Simulation:
     scene = granflow.load_scene(name, [*(TINY[name] if tiny else []), *overrides])
-    scene.data["observers"] = {}
+    scene = scene.with_overrides(observers={})
     return granflow.Simulation(scene)
 
 

@@ -111,7 +111,7 @@ def warn_outside(hopper: Hopper | None, pos: np.ndarray, given: list[list[float]
         return
     outside = np.flatnonzero(~hopper.interior(0.0)(pos))
     if len(outside):
-        first = ", ".join(str(given[k]) for k in outside[:3])
+        first = ", ".join(str(list(given[k])) for k in outside[:3])
         more = ", ..." if len(outside) > 3 else ""
         warnings.warn(
             f"particles.positions: {len(outside)} of {len(pos)} particles lie outside the "

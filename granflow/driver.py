@@ -108,7 +108,7 @@ def resumed(
         raise SceneError("--steps", steps, "must be >= 1")
     changed = None
     if overrides or unset or steps is not None:
-        data = recorded.data
+        data = recorded.to_dict()
         for assignment in overrides:
             apply_override(data, *parse_override(assignment))
         for key in unset:

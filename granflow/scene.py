@@ -10,14 +10,13 @@ dotted field and the value.
 
 from __future__ import annotations
 
-import copy
 import math
 import re
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from .contacts import PRECISIONS
 from .errors import SceneError, require
@@ -230,9 +229,68 @@ def remove_key(data: dict[str, Any], key: str) -> None:
     del node[last]
 
 
-@dataclass
+class Frozen(dict[str, Any]):
+    """A dict that refuses every change: a validated scene's tables. It compares, iterates,
+    serialises to JSON and pickles (as a plain dict) like any dict."""
+
+    @staticmethod
+    def _refuse() -> NoReturn:
+        raise TypeError("a Scene is read-only: make a changed copy with Scene.with_overrides")
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        self._refuse()
+
+    def __delitem__(self, key: str) -> None:
+        self._refuse()
+
+    def __ior__(self, other: Any) -> NoReturn:
+        self._refuse()
+
+    def clear(self) -> None:
+        self._refuse()
+
+    def pop(self, *args: Any) -> Any:
+        self._refuse()
+
+    def popitem(self) -> tuple[str, Any]:
+        self._refuse()
+
+    def setdefault(self, *args: Any) -> Any:
+        self._refuse()
+
+    def update(self, *args: Any, **kwargs: Any) -> None:
+        self._refuse()
+
+    def __reduce__(self) -> tuple[type, tuple[dict[str, Any]]]:
+        return dict, (thaw(self),)
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> dict[str, Any]:
+        return thaw(self)
+
+
+def freeze(value: Any) -> Any:
+    """``value`` with every dict made a ``Frozen`` and every list a tuple, all the way down."""
+    if isinstance(value, dict):
+        return Frozen({key: freeze(item) for key, item in value.items()})
+    if isinstance(value, list | tuple):
+        return tuple(freeze(item) for item in value)
+    return value
+
+
+def thaw(value: Any) -> Any:
+    """A plain, changeable deep copy of ``value``: dicts and lists again."""
+    if isinstance(value, dict):
+        return {key: thaw(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [thaw(item) for item in value]
+    return value
+
+
+@dataclass(frozen=True, eq=False)
 class Scene:
-    """A validated scene. ``data`` holds every table; the typed fields are the core's."""
+    """A validated scene, read-only: ``data`` holds every table (``Frozen``), the typed
+    fields are the core's. A changed scene is a new one (``with_overrides``); ``to_dict``
+    gives a plain copy to edit or send elsewhere."""
 
     data: dict[str, Any]
     name: str = field(init=False)
@@ -244,10 +302,25 @@ class Scene:
     d0: float = field(init=False)
 
     def __post_init__(self) -> None:
-        self.data = copy.deepcopy(self.data)
+        data = thaw(self.data)
         for section in FILLED:
-            self.data.setdefault(section, {})
-        self._validate()
+            data.setdefault(section, {})
+        _validate(data)
+        sc, p = data["scene"], data["particles"]
+        for name, value in (
+            ("name", sc["name"]),
+            ("seed", sc["seed"]),
+            ("dt", sc["dt"]),
+            ("steps", sc["steps"]),
+            ("units", sc["units"]),
+            ("gravity", sc["gravity"]),
+            ("d0", p["diameter"]),
+        ):
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "data", freeze(data))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Scene) and self.data == other.data
 
     # -- construction -------------------------------------------------------------------
     @classmethod
@@ -274,100 +347,109 @@ class Scene:
         return cls(data)
 
     def with_overrides(self, **dotted: Any) -> Scene:
-        """A copy with ``{"hopper.theta": 10}``-style changes (use ``**{...}``)."""
-        data = copy.deepcopy(self.data)
+        """A copy with ``{"hopper.theta": 10}``-style changes (use ``**{...}``); a table as
+        the value replaces the table (``observers={}`` drops every observer)."""
+        data = self.to_dict()
         for key, value in dotted.items():
             apply_override(data, key, value)
         return Scene(data)
 
+    def without(self, *dotted: str) -> Scene:
+        """A copy with these dotted keys or tables removed (each must exist)."""
+        data = self.to_dict()
+        for key in dotted:
+            remove_key(data, key)
+        return Scene(data)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scene's tables as a plain dict of dicts and lists, the caller's to change."""
+        return thaw(self.data)
+
     # -- tables ---------------------------------------------------------------------------
     def table(self, name: str) -> dict[str, Any]:
-        """A top-level table (empty if absent)."""
-        return self.data.get(name, {})
+        """A top-level table, read-only (empty if absent)."""
+        return self.data.get(name, Frozen())
 
-    # -- validation ---------------------------------------------------------------------
-    def _validate(self) -> None:
-        known = [*CORE, *PLUGIN_SECTIONS]
-        for section, table in self.data.items():
-            require(
-                section in known, section, table, f"unknown section (valid: {', '.join(known)})"
-            )
-            require(isinstance(table, dict), section, table, "must be a table")
-        for section, declared in CORE.items():
-            if section not in self.data:
-                continue
-            table = self.data[section]
-            core = {k: v for k, v in table.items() if k in declared or section not in OPEN}
-            converted = convert_table(core, declared, section, fill=section in FILLED)
-            self.data[section] = {**table, **converted}
-        sc = self.data["scene"]
-        self.name, self.seed, self.dt = sc["name"], sc["seed"], sc["dt"]
-        self.steps, self.units, self.gravity = sc["steps"], sc["units"], sc["gravity"]
-        self._validate_particles()
-        self._validate_hopper()
-        self._validate_segments()
-        neighbours = self.data["neighbours"]
-        neighbours.setdefault("skin", 0.2 * self.d0)  # the skin scales with d0
-        require(
-            neighbours["skin"] <= MAX_SKIN * self.d0,
-            "neighbours.skin",
-            neighbours["skin"],
-            f"must be <= {MAX_SKIN:g} d0 (a wider skin lists nearly every pair)",
-        )
-        for section in PLUGIN_SECTIONS:
-            for name, params in self.table(section).items():
-                require(isinstance(params, dict), f"{section}.{name}", params, "must be a table")
 
-    def _validate_particles(self) -> None:
-        p = self.data.setdefault("particles", {})
-        defaults = {k: v.default for k, v in CORE["particles"].items() if v.default is not ABSENT}
-        if "positions" in p:
-            defaults.pop("count")
-        self.data["particles"] = p = {**defaults, **p}
-        self.d0 = p["diameter"]
-        if "positions" in p:
-            n = len(p["positions"])
-            require(n > 0, "particles.positions", [], "is empty: there is nothing to simulate")
-            for key in ("velocities", "diameters"):
-                if key in p:
-                    require(
-                        len(p[key]) == n,
-                        f"particles.{key}",
-                        len(p[key]),
-                        f"must have one entry per position ({n})",
-                    )
-        require(
-            "start_overlap" not in p or "positions" in p,
-            "particles.start_overlap",
-            p.get("start_overlap"),
-            "applies to explicit positions only (random places never overlap; a lattice "
-            "has its squeeze)",
-        )
-        if "region" in p:
-            r = p["region"]
-            require(
-                r[0] < r[1] and r[2] < r[3], "particles.region", r, "must have x0 < x1 and y0 < y1"
-            )
+# -- validation ---------------------------------------------------------------------------
+def _validate(data: dict[str, Any]) -> None:
+    """Check and convert ``data`` (a plain copy) in place: every core key converted by its
+    declaration, the defaults filled, and the checks that span keys."""
+    known = [*CORE, *PLUGIN_SECTIONS]
+    for section, table in data.items():
+        require(section in known, section, table, f"unknown section (valid: {', '.join(known)})")
+        require(isinstance(table, dict), section, table, "must be a table")
+    for section, declared in CORE.items():
+        if section not in data:
+            continue
+        table = data[section]
+        core = {k: v for k, v in table.items() if k in declared or section not in OPEN}
+        converted = convert_table(core, declared, section, fill=section in FILLED)
+        data[section] = {**table, **converted}
+    d0 = _validate_particles(data)
+    _validate_hopper(data, d0)
+    _validate_segments(data)
+    neighbours = data["neighbours"]
+    neighbours.setdefault("skin", 0.2 * d0)  # the skin scales with d0
+    require(
+        neighbours["skin"] <= MAX_SKIN * d0,
+        "neighbours.skin",
+        neighbours["skin"],
+        f"must be <= {MAX_SKIN:g} d0 (a wider skin lists nearly every pair)",
+    )
+    for section in PLUGIN_SECTIONS:
+        for name, params in data.get(section, {}).items():
+            require(isinstance(params, dict), f"{section}.{name}", params, "must be a table")
 
-    def _validate_segments(self) -> None:
-        for k, seg in enumerate(self.data["walls"].get("segments", [])):
-            require(seg["a"] != seg["b"], f"walls.segments[{k}]", seg, "a and b coincide")
-            if "side" in seg:
-                length = math.hypot(*seg["side"])
+
+def _validate_particles(data: dict[str, Any]) -> float:
+    """Fill the particle defaults and check explicit particles; returns d0."""
+    p = data.setdefault("particles", {})
+    defaults = {k: v.default for k, v in CORE["particles"].items() if v.default is not ABSENT}
+    if "positions" in p:
+        defaults.pop("count")
+    data["particles"] = p = {**defaults, **p}
+    if "positions" in p:
+        n = len(p["positions"])
+        require(n > 0, "particles.positions", [], "is empty: there is nothing to simulate")
+        for key in ("velocities", "diameters"):
+            if key in p:
                 require(
-                    abs(length - 1.0) <= UNIT_TOLERANCE,
-                    f"walls.segments[{k}].side",
-                    seg["side"],
-                    f"must be a unit vector (its length is {length:.6g})",
+                    len(p[key]) == n,
+                    f"particles.{key}",
+                    len(p[key]),
+                    f"must have one entry per position ({n})",
                 )
+    require(
+        "start_overlap" not in p or "positions" in p,
+        "particles.start_overlap",
+        p.get("start_overlap"),
+        "applies to explicit positions only (random places never overlap; a lattice "
+        "has its squeeze)",
+    )
+    if "region" in p:
+        r = p["region"]
+        require(r[0] < r[1] and r[2] < r[3], "particles.region", r, "must have x0 < x1 and y0 < y1")
+    return float(p["diameter"])
 
-    def _validate_hopper(self) -> None:
-        h = self.data.get("hopper")
-        if h is None:
-            return
-        require(
-            h["outlet"] >= self.d0,
-            "hopper.outlet",
-            h["outlet"],
-            f"narrower than a particle (d0 = {self.d0})",
-        )
+
+def _validate_segments(data: dict[str, Any]) -> None:
+    for k, seg in enumerate(data["walls"].get("segments", [])):
+        require(seg["a"] != seg["b"], f"walls.segments[{k}]", seg, "a and b coincide")
+        if "side" in seg:
+            length = math.hypot(*seg["side"])
+            require(
+                abs(length - 1.0) <= UNIT_TOLERANCE,
+                f"walls.segments[{k}].side",
+                seg["side"],
+                f"must be a unit vector (its length is {length:.6g})",
+            )
+
+
+def _validate_hopper(data: dict[str, Any], d0: float) -> None:
+    h = data.get("hopper")
+    if h is None:
+        return
+    require(
+        h["outlet"] >= d0, "hopper.outlet", h["outlet"], f"narrower than a particle (d0 = {d0})"
+    )

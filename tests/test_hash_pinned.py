@@ -52,7 +52,7 @@ PINNED = {  # platform -> scene -> state_sha256 after STEPS[scene] steps
 def state_sha256(name: str) -> str:
     """The scene's hash after its pinned steps, with no observers (they never change a run)."""
     scene = granflow.load_scene(name, [f"scene.steps={STEPS[name]}"])
-    scene.data["observers"] = {}
+    scene = scene.with_overrides(observers={})
     sim = granflow.Simulation(scene)
     sim.run()
     return sim.state_sha256()

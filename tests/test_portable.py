@@ -35,7 +35,7 @@ def numbers(name: str, seed: int | None = None) -> dict[str, float]:
     height and kinetic energy per particle of the particles left."""
     overrides = [f"scene.steps={STEPS[name]}"] + ([f"scene.seed={seed}"] if seed else [])
     scene = granflow.load_scene(name, overrides)
-    scene.data["observers"] = {}  # observers never change a run; leaving them out is faster
+    scene = scene.with_overrides(observers={})  # observers never change a run: faster without
     sim = granflow.Simulation(scene)
     sim.run()
     summary = sim.finish()

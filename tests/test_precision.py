@@ -163,7 +163,7 @@ def test_a_law_that_returns_double_arrays_runs_in_float32(threads: int) -> None:
     overrides = [FLOAT32, "scene.steps=1500", f"numerics.threads={threads}"]
     overrides += ["numerics.thread_from=1"]
     scene = granflow.load_scene("small_hopper", overrides)
-    scene.data["forces"]["wide"] = {}
+    scene = scene.with_overrides(**{"forces.wide": {}})
     with_law = granflow.Simulation(scene, manager)
     with_law.run()
     without = _simulation("small_hopper", *overrides)

@@ -50,7 +50,7 @@ def test_round_trip(tmp_path: Path) -> None:
     assert record.complete and record.recovery.lost_bytes == 0
     info = record.info
     assert info.version == granflow.__version__ and info.units == "paper"
-    assert info.scene == sim.scene.data and len(info.run_id) == 32
+    assert info.scene == sim.scene.to_dict() and len(info.run_id) == 32
     s = sim.state
     np.testing.assert_array_equal(info.walls_pos, s.pos_all[: s.n_walls])
     np.testing.assert_array_equal(info.walls_diam, s.diam_all[: s.n_walls])

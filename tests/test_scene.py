@@ -185,4 +185,41 @@ def test_wall_segments_are_declared_like_every_other_key(
 
 def test_wall_segments_convert_to_floats() -> None:
     scene = granflow.Scene(_segment_scene([{"a": [0, 0], "b": [2, 0], "tag": "floor"}]))
-    assert scene.data["walls"]["segments"] == [{"a": [0.0, 0.0], "b": [2.0, 0.0], "tag": "floor"}]
+    assert scene.to_dict()["walls"]["segments"] == [
+        {"a": [0.0, 0.0], "b": [2.0, 0.0], "tag": "floor"}
+    ]
+
+
+def test_a_scene_is_read_only_after_validation() -> None:
+    """A validated scene changes only through with_overrides / without, which make new ones:
+    nothing that reads a scene can change it under another reader."""
+    scene = granflow.load_scene("fig1")
+    for change in (
+        lambda: scene.data.__setitem__("hopper", {}),
+        lambda: scene.table("forces")["cundall"].update(mu=0.0),
+        lambda: scene.table("scene").pop("dt"),
+        lambda: scene.table("observers").setdefault("clogs", {}),
+    ):
+        with pytest.raises(TypeError, match="read-only"):
+            change()
+    with pytest.raises(AttributeError):
+        scene.table("walls")["diameters"].append(1.0)  # lists are tuples
+    with pytest.raises(AttributeError):
+        scene.dt = 1e-4
+    changed = scene.with_overrides(**{"forces.cundall.mu": 0.0}).without("observers")
+    assert changed.table("forces")["cundall"]["mu"] == 0.0 and "observers" not in changed.data
+    assert scene.table("forces")["cundall"]["mu"] == 0.5 and "observers" in scene.data
+    assert changed != scene and scene == granflow.load_scene("fig1")
+
+
+def test_a_scene_travels_as_plain_data() -> None:
+    import json
+    import pickle
+
+    scene = granflow.load_scene("slope")
+    plain = scene.to_dict()
+    plain["walls"]["segments"][0]["a"][0] = 0.0  # the caller's copy
+    assert scene.table("walls")["segments"][0]["a"][0] == -100.0
+    assert type(pickle.loads(pickle.dumps(scene.data))) is dict
+    assert json.loads(json.dumps(scene.data)) == scene.to_dict()
+    assert granflow.Scene(json.loads(json.dumps(scene.data))) == scene

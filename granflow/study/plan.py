@@ -119,7 +119,7 @@ def plan(spec: Spec, plugins: PluginManager | None = None) -> list[dict[str, Any
     raises SceneError on the first bad point, before anything has run."""
     plugins = plugins or default_manager()
     try:
-        base = Scene.load(spec.scene, unset=list(spec.unset)).data
+        base = Scene.load(spec.scene, unset=list(spec.unset)).to_dict()
     except SceneError as exc:
         names = {"--unset": "sweep.unset", "scene": "sweep.scene"}
         raise SceneError(names.get(exc.field, exc.field), exc.value, exc.reason) from None
