@@ -316,12 +316,15 @@ def optional(inner: Converter) -> Optional:
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter: its converter (type and range), unit, one-line description, default."""
+    """One parameter: its converter (type and range), unit, one-line description, default,
+    and whether it changes the run's physics (``physics``): a resumed run may change only
+    the parameters that do not (a run's length, its threads, its name)."""
 
     convert: Converter
     doc: str = ""
     unit: str = ""
     default: Any = REQUIRED
+    physics: bool = True
 
     def apply(self, field: str, value: Any) -> Any:
         """``value`` converted, or a SceneError naming ``field``."""

@@ -55,11 +55,13 @@ UNIT_TOLERANCE = 1e-6  # |side| may differ from 1 by this much
 # [particles] are checked where given. Plugin tables are declared by their plugins.
 CORE: dict[str, dict[str, Param]] = {
     "scene": {
-        "name": Param(text, "the run's name (its default output folder)", default="unnamed"),
-        "description": Param(text, "one line for `granflow scenes`", default=ABSENT),
+        "name": Param(
+            text, "the run's name (its default output folder)", default="unnamed", physics=False
+        ),
+        "description": Param(text, "one line for `granflow scenes`", default=ABSENT, physics=False),
         "seed": Param(integer(low=0), "every random draw goes through this seed", default=0),
         "dt": Param(positive_real, "time step", "s"),
-        "steps": Param(integer(low=1), "steps to run"),
+        "steps": Param(integer(low=1), "steps to run", physics=False),
         "units": Param(one_of(*UNITS), "how to read every number (a label)", default="paper"),
         "gravity": Param(non_negative_real, "magnitude, pointing -y", "length/s^2", default=10.0),
     },
@@ -128,11 +130,13 @@ CORE: dict[str, dict[str, Param]] = {
             integer(low=1),
             "threads that share the contact work of big groups (1: none; the bits are the same)",
             default=ABSENT,
+            physics=False,
         ),
         "thread_from": Param(
             integer(low=1),
             "contacts from which a group is worked in chunks by the threads",
             default=ABSENT,
+            physics=False,
         ),
     },
     "stability": {

@@ -8,7 +8,6 @@ once. Every error names the field and the value.
 
 from __future__ import annotations
 
-import copy
 import json
 from dataclasses import dataclass, field
 from importlib import resources
@@ -17,23 +16,20 @@ from typing import Any
 
 from ..errors import SceneError, require
 from ..inputs import existing_file
+from ..params import (
+    ABSENT,
+    Converter,
+    Invalid,
+    Param,
+    array_of,
+    boolean,
+    convert_table,
+    integer,
+    positive_real,
+    text,
+)
 from ..scene import parse_toml, read_toml_file
 
-SPEC_KEYS = {
-    "name": "a label for the study (default: the file's name)",
-    "description": "one line saying what the study asks",
-    "scene": "a built-in scene name or a TOML path (relative to the spec file)",
-    "steps": "steps per run (default: the scene's own)",
-    "seconds": "simulated time per run instead of steps: steps = seconds / dt",
-    "seeds": "the ensemble: every grid point runs once per seed",
-    "record": "true (every recorder, as granflow run), false, or a list of recorders",
-    "analyze": "analyse each record; its scalars join the table",
-    "remaining_at": "steps at which the particles left are counted",
-    "set": "dotted scene keys -> one value each, set in every run (before the grid)",
-    "unset": "dotted scene keys or tables removed from every run (before the grid)",
-    "grid": "dotted scene keys -> lists of values",
-    "variants": "NAME -> LABEL -> dotted overrides, one column NAME holding the label",
-}
 RESERVED = {"scene.seed": "use sweep.seeds", "scene.steps": "use sweep.steps"}
 
 
@@ -88,140 +84,201 @@ def load_spec(source: str | Path | dict[str, Any] | Spec) -> Spec:
     return parse_spec(read_toml_file(existing_file(path, "spec")), path.stem, path.parent)
 
 
+class _PlainName(Converter):
+    """A name that makes one folder: not empty, no ``/``, not ``.`` or ``..``."""
+
+    description = "a plain name (it names the study's folder)"
+
+    def __call__(self, value: Any) -> str:
+        if not isinstance(value, str) or value in ("", ".", "..") or "/" in value:
+            raise ValueError(f"must be {self.description}")
+        return value
+
+
+class _Recorders(Converter):
+    """``true`` (every recorder the plugins provide, as ``granflow run``), ``false``, or
+    recorders by name (checked against the plugins when the runs are planned)."""
+
+    description = "true, false or a list of recorder names"
+
+    def __call__(self, value: Any) -> bool | tuple[str, ...]:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, list | tuple) and all(isinstance(v, str) and v for v in value):
+            return tuple(dict.fromkeys(value))
+        raise ValueError(f"must be {self.description}")
+
+
+class _Anything(Converter):
+    """Any value, as given: a scene key's value, checked when the scene is resolved."""
+
+    description = "a scene value"
+
+
+@dataclass(frozen=True)
+class _Distinct(Converter):
+    """A list whose entries are all different (compared as canonical JSON)."""
+
+    inner: Converter
+
+    @property
+    def description(self) -> str:  # a property, as the inner converter's is
+        return f"{self.inner}, each different"
+
+    def __call__(self, value: Any) -> list[Any]:
+        items = self.inner(value)
+        canon = [_canonical(v) for v in items]
+        if len(set(canon)) != len(canon):
+            raise ValueError("has a value twice")
+        return items
+
+
+@dataclass(frozen=True)
+class _SceneKeys(Converter):
+    """A table of dotted scene keys (or, with ``tables``, whole tables such as ``forces``),
+    each value converted by ``item``; ``scene.seed`` and ``scene.steps`` belong to the spec's
+    own keys."""
+
+    item: Converter
+    quote_hint: str = ""
+    tables: bool = False
+
+    @property
+    def description(self) -> str:
+        return f"a table of dotted scene keys -> {self.item}"
+
+    def __call__(self, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise ValueError(f"must be {self.description}")
+        out = {}
+        for key, item in value.items():
+            where = f".{key}"
+            if key.count(".") < 1 and not self.tables:
+                raise Invalid(where, item, "must be a dotted scene key")
+            if key in RESERVED:
+                raise Invalid(where, item, RESERVED[key])
+            try:
+                out[key] = self.item(item)
+            except Invalid as exc:
+                raise exc.inside(where) from None
+            except ValueError as exc:
+                raise Invalid(where, item, f"{exc}{self.quote_hint}") from None
+        return out
+
+
+@dataclass(frozen=True)
+class _Variants(Converter):
+    """NAME -> LABEL -> dotted overrides: labelled choices, one column per NAME."""
+
+    description = "a table NAME -> LABEL -> {dotted key = value}"
+
+    def __call__(self, value: Any) -> dict[str, dict[str, dict[str, Any]]]:
+        if not isinstance(value, dict):
+            raise ValueError(f"must be {self.description}")
+        overrides = _SceneKeys(_Anything(), tables=True)  # a value may replace a table
+        out: dict[str, dict[str, dict[str, Any]]] = {}
+        for name, labels in value.items():
+            if not isinstance(labels, dict) or not labels:
+                raise Invalid(f".{name}", labels, "must be a table LABEL -> {dotted key = value}")
+            out[name] = {}
+            for label, table in labels.items():
+                try:
+                    out[name][label] = overrides(table)
+                except Invalid as exc:
+                    raise exc.inside(f".{name}.{label}") from None
+                except ValueError as exc:
+                    raise Invalid(f".{name}.{label}", table, str(exc)) from None
+        return out
+
+
+# Every key of [sweep], declared once: what it takes, what it means, its default.
+SPEC: dict[str, Param] = {
+    "name": Param(_PlainName(), "a label for the study (default: the file's name)", default=ABSENT),
+    "description": Param(text, "one line saying what the study asks", default=ABSENT),
+    "scene": Param(text, "a built-in scene name or a TOML path (relative to the spec file)"),
+    "steps": Param(integer(low=1), "steps per run (default: the scene's own)", default=ABSENT),
+    "seconds": Param(
+        positive_real,
+        "simulated time per run instead of steps: steps = seconds / dt",
+        "s",
+        default=ABSENT,
+    ),
+    "seeds": Param(
+        _Distinct(array_of(integer(low=0), min_length=1)),
+        "the ensemble: every grid point runs once per seed (default: the scene's own seed)",
+        default=ABSENT,
+    ),
+    "record": Param(
+        _Recorders(), "true (every recorder), false, or recorders by name", default=False
+    ),
+    "analyze": Param(boolean, "analyse each record; its scalars join the table", default=False),
+    "remaining_at": Param(
+        array_of(integer(low=1)), "steps at which the particles left are counted", default=ABSENT
+    ),
+    "set": Param(
+        _SceneKeys(_Anything()),
+        "dotted scene keys -> one value each, set in every run (before the grid)",
+        default=ABSENT,
+    ),
+    "unset": Param(
+        array_of(text), "dotted scene keys or tables removed from every run", default=ABSENT
+    ),
+    "grid": Param(
+        _SceneKeys(
+            _Distinct(array_of(_Anything(), min_length=1)),
+            ' (quote dotted keys: "hopper.outlet" = [...])',
+        ),
+        "dotted scene keys -> lists of values; the runs are the product of all lists",
+        default=ABSENT,
+    ),
+    "variants": Param(
+        _Variants(),
+        "NAME -> LABEL -> dotted overrides, one column NAME holding the label",
+        default=ABSENT,
+    ),
+}
+
+
 def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Spec:
-    """Check a parsed spec file; a scene path is taken relative to ``base``."""
+    """Check a parsed spec file by the declarations of ``SPEC``; a scene path is taken
+    relative to ``base``."""
     for key, value in data.items():
         require(key == "sweep", key, value, "unknown table (a spec holds only [sweep])")
     table = data.get("sweep")
     require(isinstance(table, dict), "sweep", table, "missing table")
-    for key, value in table.items():
-        known = ", ".join(SPEC_KEYS)
-        require(key in SPEC_KEYS, f"sweep.{key}", value, f"unknown key (known: {known})")
-    scene = table.get("scene")
-    require(isinstance(scene, str) and scene != "", "sweep.scene", scene, "must be a name or path")
+    got = convert_table(table, SPEC, "sweep")
+    scene = got["scene"]
     if base is not None and scene.endswith(".toml") and not Path(scene).is_absolute():
         scene = str(base / scene)
-    record = _recorders(table.get("record", False))
-    analyze = table.get("analyze", False)
-    require(isinstance(analyze, bool), "sweep.analyze", analyze, "must be true or false")
+    record, analyze = got["record"], got["analyze"]
     require(
         not analyze or record is True or "mcap" in (record or ()),
         "sweep.analyze",
         analyze,
         "needs the MCAP record (record = true or record = ['mcap'])",
     )
-    steps, seconds = table.get("steps"), table.get("seconds")
+    steps, seconds = got.get("steps"), got.get("seconds")
     require(steps is None or seconds is None, "sweep.seconds", seconds, "give steps or seconds")
-    if steps is not None:
-        require(_integer(steps) and steps > 0, "sweep.steps", steps, "must be a whole number > 0")
-    if seconds is not None:
-        ok = isinstance(seconds, int | float) and not isinstance(seconds, bool) and seconds > 0
-        require(ok, "sweep.seconds", seconds, "must be a number > 0")
-    name = table.get("name", default_name)
-    plain = isinstance(name, str) and name not in ("", ".", "..") and "/" not in name
-    require(plain, "sweep.name", name, "must be a plain name (it names the study's folder)")
+    grid = got.get("grid", {})
+    variants = got.get("variants", {})
+    for name, labels in variants.items():
+        require(name not in grid, f"sweep.variants.{name}", labels, "is also a grid key")
     return Spec(
-        name=name,
+        name=got.get("name", default_name),
         scene=scene,
-        seeds=_seeds(table.get("seeds", [None])),
-        grid=_grid(table.get("grid", {})),
-        variants=_variants(table.get("variants", {}), table.get("grid", {})),
+        seeds=tuple(got.get("seeds", [None])),
+        grid=grid,
+        variants=variants,
         steps=steps,
-        seconds=None if seconds is None else float(seconds),
+        seconds=seconds,
         record=record,
         analyze=analyze,
-        remaining_at=_steps_list(table.get("remaining_at", [])),
-        description=str(table.get("description", "")),
-        fixed=_fixed(table.get("set", {})),
-        unset=_unset(table.get("unset", [])),
+        remaining_at=tuple(sorted(set(got.get("remaining_at", [])))),
+        description=got.get("description", ""),
+        fixed=got.get("set", {}),
+        unset=tuple(got.get("unset", [])),
     )
-
-
-def _fixed(value: Any) -> dict[str, Any]:
-    require(isinstance(value, dict), "sweep.set", value, "must be a table of dotted keys")
-    for key, item in value.items():
-        field_name = f"sweep.set.{key}"
-        require(key.count(".") >= 1, field_name, item, "must be a dotted scene key")
-        require(key not in RESERVED, field_name, item, RESERVED.get(key, ""))
-    return copy.deepcopy(value)
-
-
-def _unset(value: Any) -> tuple[str, ...]:
-    ok = isinstance(value, list) and all(isinstance(k, str) and k for k in value)
-    require(ok, "sweep.unset", value, "must be a list of dotted scene keys")
-    return tuple(value)
-
-
-def _integer(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def _recorders(value: Any) -> bool | tuple[str, ...]:
-    """``true`` (every recorder the plugins provide, as ``granflow run``), ``false``, or
-    recorders by name (checked against the plugins when the runs are planned)."""
-    if isinstance(value, bool):
-        return value
-    ok = isinstance(value, list) and all(isinstance(v, str) for v in value)
-    require(ok, "sweep.record", value, "must be true, false or a list of recorder names")
-    return tuple(dict.fromkeys(value))
-
-
-def _seeds(value: Any) -> tuple[int | None, ...]:
-    if value == [None]:  # no ensemble: the scene's own seed
-        return (None,)
-    ok = isinstance(value, list) and value and all(_integer(s) and s >= 0 for s in value)
-    require(bool(ok), "sweep.seeds", value, "must be a non-empty list of whole numbers >= 0")
-    require(len(set(value)) == len(value), "sweep.seeds", value, "has a seed twice")
-    return tuple(value)
-
-
-def _steps_list(value: Any) -> tuple[int, ...]:
-    ok = isinstance(value, list) and all(_integer(s) and s > 0 for s in value)
-    require(ok, "sweep.remaining_at", value, "must be a list of whole numbers > 0")
-    return tuple(sorted(set(value)))
 
 
 def _canonical(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"))
-
-
-def _grid(value: Any) -> dict[str, list[Any]]:
-    require(isinstance(value, dict), "sweep.grid", value, "must be a table")
-    grid = {}
-    for key, values in value.items():
-        field_name = f"sweep.grid.{key}"
-        require(
-            isinstance(values, list),
-            field_name,
-            values,
-            'must be a list of values (quote dotted keys: "hopper.outlet" = [...])',
-        )
-        require(len(values) > 0, field_name, values, "must not be empty")
-        require(key.count(".") >= 1, field_name, values, "must be a dotted scene key")
-        require(key not in RESERVED, field_name, values, RESERVED.get(key, ""))
-        canon = [_canonical(v) for v in values]
-        require(len(set(canon)) == len(canon), field_name, values, "has a value twice")
-        grid[key] = copy.deepcopy(values)
-    return grid
-
-
-def _variants(value: Any, grid: dict[str, Any]) -> dict[str, dict[str, dict[str, Any]]]:
-    require(isinstance(value, dict), "sweep.variants", value, "must be a table")
-    variants: dict[str, dict[str, dict[str, Any]]] = {}
-    for name, labels in value.items():
-        field_name = f"sweep.variants.{name}"
-        require(name not in grid, field_name, labels, "is also a grid key")
-        ok = isinstance(labels, dict) and labels
-        require(bool(ok), field_name, labels, "must be a table LABEL -> {dotted key = value}")
-        for label, overrides in labels.items():
-            require(
-                isinstance(overrides, dict),
-                f"{field_name}.{label}",
-                overrides,
-                "must be a table of dotted keys",
-            )
-            for key in overrides:
-                where = f"{field_name}.{label}.{key}"
-                require(key not in RESERVED, where, key, RESERVED.get(key, ""))
-        variants[name] = copy.deepcopy(labels)
-    return variants
