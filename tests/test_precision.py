@@ -170,7 +170,7 @@ def _with_law(law: str, threads: int) -> tuple[granflow.Simulation, granflow.Sim
     overrides = [FLOAT32, "scene.steps=1500", f"numerics.threads={threads}"]
     overrides += ["numerics.thread_from=1"]
     scene = granflow.load_scene("small_hopper", overrides)
-    scene.data["forces"][law] = {}
+    scene = scene.with_overrides(**{f"forces.{law}": {}})
     return granflow.Simulation(scene, manager), _simulation("small_hopper", *overrides)
 
 
