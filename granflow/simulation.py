@@ -22,31 +22,12 @@ from .errors import SceneError
 from .events import Event
 from .interfaces import Controller, Observer, Source
 from .plugins import PluginManager, default_manager
+from .resume import physics_changes
 from .run import Run
 from .scene import Scene
 from .stability import Preflight
 from .state import ParticleState
 from .system import System
-
-# what a resumed run may change: how it is watched and how long it goes on
-RESUMABLE_CHANGES = ("observers.", "scene.steps", "numerics.threads", "numerics.thread_from")
-
-
-def _physics_changes(recorded: Scene, scene: Scene) -> list[str]:
-    """Dotted keys in which ``scene`` differs from ``recorded`` outside observers and steps."""
-
-    def flat(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for key, value in data.items():
-            if isinstance(value, dict):
-                out.update(flat(value, f"{prefix}{key}."))
-            else:
-                out[f"{prefix}{key}"] = value
-        return out
-
-    a, b = flat(recorded.data), flat(scene.data)
-    keys = sorted(set(a) | set(b))
-    return [k for k in keys if not k.startswith(RESUMABLE_CHANGES) and a.get(k) != b.get(k)]
 
 
 class Simulation:
@@ -110,16 +91,16 @@ class Simulation:
         Nothing is placed: the walls are drawn again, the particles come from the blob."""
         meta, arrays = checkpoint.read(blob)
         recorded = Scene(meta["scene"])
+        plugins = plugins or default_manager()
         if scene is not None:
-            changed = _physics_changes(recorded, scene)
+            changed = physics_changes(recorded, scene, plugins)
             if changed:
                 raise SceneError(
                     "--resume",
                     changed[0],
-                    "cannot change the physics of a recorded run "
-                    "(only observers, steps and the output folder may change)",
+                    "cannot change the physics of a recorded run (a resumed run may change "
+                    "its observers, its steps, its threads and what else is declared so)",
                 )
-        plugins = plugins or default_manager()
         system = checkpoint.restore_system(scene or recorded, plugins, meta, arrays)
         sim = cls.from_system(system, plugins, observers, output_dir)
         checkpoint.restore(sim.engine, sim._run, meta, arrays)
