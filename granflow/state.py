@@ -13,12 +13,27 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
+from numpy.typing import NDArray
 
 _FREE_COLUMNS = {"acc": np.complex128, "mass": np.float64, "inv_mass": np.float64}
 
 
 class ParticleState:
     """Free particles (with extra columns plugins may add) and the fixed wall discs."""
+
+    # views of the live part of the buffers, refreshed whenever the count changes: walls and
+    # free particles (``*_all``), free particles only, and the columns of ``_FREE_COLUMNS``
+    pos_all: NDArray[np.complex128]
+    vel_all: NDArray[np.complex128]
+    diam_all: NDArray[np.float64]
+    pos: NDArray[np.complex128]
+    vel: NDArray[np.complex128]
+    diam: NDArray[np.float64]
+    ids: NDArray[np.int64]
+    alive: NDArray[np.bool_]
+    acc: NDArray[np.complex128]
+    mass: NDArray[np.float64]
+    inv_mass: NDArray[np.float64]
 
     def __init__(self, wall_pos: np.ndarray, wall_diam: np.ndarray, capacity: int) -> None:
         self.n_walls = int(len(wall_pos))
@@ -56,7 +71,7 @@ class ParticleState:
         if name not in self._columns:
             self._columns[name] = np.zeros(self.capacity, dtype)
             self._refresh_views()
-        return getattr(self, name)
+        return self.column(name)
 
     def column(self, name: str) -> np.ndarray:
         """The live part of a column added with ``add_column``."""

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import typing
+
 import numpy as np
 
-from granflow.state import ParticleState
+from granflow.state import _FREE_COLUMNS, ParticleState
 
 
 def test_insert_grow_compact_keep_every_column_aligned() -> None:
@@ -40,3 +42,26 @@ def test_hash_depends_on_state_and_ignores_parked_particles() -> None:
     a.compact()
     a.alive[2] = False
     assert a.sha256() == b.sha256()
+
+
+def test_the_declared_arrays_are_the_state_s_live_views_of_their_dtypes() -> None:
+    """The attributes ParticleState declares (what a type checker trusts) are what it holds:
+    arrays of the declared dtype over the live slots, through growth and compaction."""
+    hints = typing.get_type_hints(ParticleState)
+    arrays = {
+        name: typing.get_args(typing.get_args(hint)[1])[0]
+        for name, hint in hints.items()
+        if typing.get_origin(hint) is np.ndarray
+    }
+    assert set(_FREE_COLUMNS) <= set(arrays)
+    assert {name: np.dtype(_FREE_COLUMNS[name]) for name in _FREE_COLUMNS} == {
+        name: np.dtype(arrays[name]) for name in _FREE_COLUMNS
+    }
+    state = ParticleState(np.array([5 + 0j]), np.array([0.5]), capacity=1)
+    state.insert(np.arange(3) + 0j, np.ones(3), np.ones(3))
+    state.alive[1] = False
+    state.compact()
+    for name, scalar in arrays.items():
+        value = getattr(state, name)
+        assert isinstance(value, np.ndarray) and value.dtype == scalar, name
+        assert len(value) == (3 if name.endswith("_all") else 2), name
