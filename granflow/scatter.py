@@ -14,8 +14,10 @@ import scipy.sparse as sp
 
 try:  # compiled kernel of scipy.sparse: y += A @ x for a CSC matrix
     from scipy.sparse._sparsetools import csc_matvec as _csc_matvec
+
+    _HAS_KERNEL = True
 except ImportError:  # pragma: no cover - depends on the SciPy build
-    _csc_matvec = None
+    _HAS_KERNEL = False
 
 
 class Incidence:
@@ -42,11 +44,11 @@ class Incidence:
             indices = np.column_stack((rows_i, rows_j)).ravel()[keep]
             data = np.column_stack((np.ones(size), -np.ones(size))).ravel()[keep]
         self.indices = indices.astype(np.int32)
-        self.data = data.astype(dtype)
-        self._out = np.empty(self.shape[0], dtype)
+        self.data: np.ndarray = data.astype(dtype)
+        self._out: np.ndarray = np.empty(self.shape[0], dtype)
         self._matrix = (
             None
-            if _csc_matvec is not None
+            if _HAS_KERNEL
             else sp.csc_matrix((self.data, self.indices, self.indptr), shape=self.shape)
         )
 
@@ -54,7 +56,8 @@ class Incidence:
         """Per-particle sums of ``values`` (complex, one per pair), into the same array at
         every call (valid until the next call)."""
         if self._matrix is not None:
-            return self._matrix @ values
+            sums: np.ndarray = self._matrix @ values
+            return sums
         out = self._out
         out.fill(0.0)
         _csc_matvec(self.shape[0], self.shape[1], self.indptr, self.indices, self.data, values, out)
