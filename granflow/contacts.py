@@ -20,10 +20,12 @@ from the origin would otherwise be lost).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from .accumulators import Accumulator, AccumulatorReplaced
@@ -50,7 +52,7 @@ def _take(values: np.ndarray, index: np.ndarray, out: np.ndarray) -> np.ndarray:
     return values.take(index, out=out, mode="clip")
 
 
-class ContactBatch:
+class ContactBatch(ABC):
     """What a force law sees: one entry per candidate contact, aligned with ``history``.
 
     Fields (arrays of the list's length unless said otherwise):
@@ -70,7 +72,15 @@ class ContactBatch:
     The fields are refilled in place every step (work arrays of the list's length, made at
     each rebuild), so a law or observer that keeps one beyond the step must copy it; a law
     that needs room for its own intermediate results asks ``scratch``.
+
+    A subclass is one kind of contact group: it keeps its candidate list (``rebuild``, and
+    ``list_arrays`` and ``restore_list`` for checkpoints) and fills the fields (``update``).
     """
+
+    # filled by ``update`` (the other fields are set from the start)
+    n: np.ndarray
+    vn: np.ndarray
+    vt: np.ndarray
 
     def __init__(self, history_columns: tuple[str, ...], dt: float, dtype: str = "float64") -> None:
         self.history_columns = history_columns
@@ -99,6 +109,23 @@ class ContactBatch:
 
     def __len__(self) -> int:
         return self.size
+
+    @abstractmethod
+    def rebuild(self, state: ParticleState, skin: float, by_index: bool = False) -> None:
+        """New candidate list from the current positions, ordered by pair key, or with
+        ``by_index`` by particle index (memory order)."""
+
+    @abstractmethod
+    def update(self, state: ParticleState) -> None:
+        """Fill the geometry fields from the current positions and velocities."""
+
+    @abstractmethod
+    def list_arrays(self) -> dict[str, np.ndarray]:
+        """The candidate list and its history, for checkpoints."""
+
+    @abstractmethod
+    def restore_list(self, state: ParticleState, arrays: dict[str, np.ndarray]) -> None:
+        """Inverse of ``list_arrays``."""
 
     def _adopt(
         self, keys: np.ndarray | None, rows_i: np.ndarray, rows_j: np.ndarray | None, n_free: int
@@ -177,7 +204,9 @@ class ContactBatch:
         c = self.complex
         f = np.multiply(1j, self.ft, out=self.scratch("core.c1", c))
         np.subtract(f, self.fn, out=f)  # the product into another array, as in ``update``
-        return np.multiply(f, self.n, out=self.scratch("core.f", c))
+        out = self.scratch("core.f", c)
+        np.multiply(f, self.n, out=out)
+        return out
 
     def forces_on_particles(self) -> np.ndarray:
         """Sum of this group's pair forces on each free particle (complex). An expression
@@ -228,7 +257,7 @@ class PairContacts(ContactBatch):
     """Free particle against free particle or fixed wall disc."""
 
     # what ``update`` reads besides the work arrays: a slice of each makes a chunk of the list
-    chunk_fields = ("i", "j", "sum_r", "m_eff", "d_i", "d_j")
+    chunk_fields: ClassVar[tuple[str, ...]] = ("i", "j", "sum_r", "m_eff", "d_i", "d_j")
 
     def __init__(
         self,
@@ -258,10 +287,10 @@ class PairContacts(ContactBatch):
         ff = tree.query_pairs(dmax + skin, output_type="ndarray").astype(np.intp)
         i_parts, j_parts = [ff[:, 0] + w], [ff[:, 1] + w]
         if w:
-            reach = 0.5 * (dmax + self._wall_dmax) + skin
+            wall_reach = 0.5 * (dmax + self._wall_dmax) + skin
             grid = self._wall_grid
-            if grid is None or grid.reach < reach:  # built once; again only if sizes grow
-                grid = self._wall_grid = StaticDiscGrid(self._wall_pos, 1.1 * reach)
+            if grid is None or grid.reach < wall_reach:  # built once; again only if sizes grow
+                grid = self._wall_grid = StaticDiscGrid(self._wall_pos, 1.1 * wall_reach)
             fi, fw = grid.candidates(state.pos)
             i_parts.append(fi + w)
             j_parts.append(fw)
@@ -375,13 +404,13 @@ class LineContacts(ContactBatch):
 
     def set_segments(self, a: np.ndarray, b: np.ndarray, friction: np.ndarray) -> None:
         """Replace the segments (the caller rebuilds the list afterwards)."""
-        self.a = np.asarray(a, np.complex128)
-        self.ab = np.asarray(b, np.complex128) - self.a
-        self.ab2 = np.maximum(np.abs(self.ab) ** 2, 1e-300)
+        self.a: NDArray[np.complex128] = np.asarray(a, np.complex128)
+        self.ab: NDArray[np.complex128] = np.asarray(b, np.complex128) - self.a
+        self.ab2: NDArray[np.float64] = np.maximum(np.abs(self.ab) ** 2, 1e-300)
         self.seg_friction = np.asarray(friction, float)
         self.keys = np.empty(0, np.int64)
 
-    def _closest(self, p: np.ndarray, s: np.ndarray) -> np.ndarray:
+    def _closest(self, p: NDArray[np.complex128], s: NDArray[np.intp]) -> NDArray[np.complex128]:
         a, ab = self.a[s], self.ab[s]
         u = np.clip(((p - a) * ab.conj()).real / self.ab2[s], 0.0, 1.0)
         return a + u * ab

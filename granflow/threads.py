@@ -13,21 +13,23 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import TypeGuard
 
 import numpy as np
 
-from .contacts import ContactBatch
+from .contacts import ContactBatch, PairContacts
 from .interfaces import ForceLaw
 from .state import ParticleState
 
 THREAD_FROM = 50_000  # contacts; see docs/performance.md for the measurement
 
 
-class ContactChunk(ContactBatch):
-    """Contacts ``a`` to ``b`` of ``group`` as a batch of their own: views of the group's
-    per-contact arrays, history and work arrays."""
+class ContactChunk(PairContacts):
+    """Contacts ``a`` to ``b`` of ``group`` as a group of their own: views of the group's
+    per-contact arrays, history and work arrays, updated and worked by the group's methods
+    (never rebuilt: the list is the group's)."""
 
-    def __init__(self, group: ContactBatch, a: int, b: int) -> None:
+    def __init__(self, group: PairContacts, a: int, b: int) -> None:
         self.group, self.a, self.b = group, a, b
         self.history_columns = group.history_columns
         self.dt = group.dt
@@ -37,7 +39,7 @@ class ContactChunk(ContactBatch):
         self.history = {name: col[a:b] for name, col in group.history.items()}
         self.friction = None if group.friction is None else group.friction[a:b]
         self._hold(group.fn[a:b], group.ft[a:b])
-        for name in group.chunk_fields:  # type: ignore[attr-defined]
+        for name in group.chunk_fields:
             setattr(self, name, getattr(group, name)[a:b])
 
     def scratch(self, name: str, dtype: type | None = None) -> np.ndarray:
@@ -45,7 +47,7 @@ class ContactChunk(ContactBatch):
 
     def work(self, state: ParticleState, laws: Sequence[ForceLaw]) -> float:
         """Geometry, forces and pair forces of this chunk; returns its largest overlap."""
-        type(self.group).update(self, state)  # type: ignore[arg-type]
+        self.update(state)
         self.apply_laws(laws)
         self.pair_forces()
         return float(self.xi.max()) if self.size else 0.0
@@ -60,12 +62,12 @@ class ChunkPool:
         self.thread_from = thread_from
         self._pool = ThreadPoolExecutor(threads - 1, thread_name_prefix="granflow")
 
-    def takes(self, group: ContactBatch) -> bool:
-        """True for a group this pool should work: big enough, and chunkable."""
-        return group.size >= self.thread_from and hasattr(group, "chunk_fields")
+    def takes(self, group: ContactBatch) -> TypeGuard[PairContacts]:
+        """True for a group this pool should work: big enough, and chunkable (pairs)."""
+        return group.size >= self.thread_from and isinstance(group, PairContacts)
 
     def forces(
-        self, group: ContactBatch, state: ParticleState, laws: Sequence[ForceLaw]
+        self, group: PairContacts, state: ParticleState, laws: Sequence[ForceLaw]
     ) -> tuple[float, np.ndarray]:
         """Work ``group`` in chunks; returns its largest overlap and the per-particle sums
         of its pair forces."""
@@ -73,7 +75,7 @@ class ChunkPool:
         chunks = [ContactChunk(group, a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
         pending = [self._pool.submit(chunk.work, state, laws) for chunk in chunks[1:]]
         peaks = [chunks[0].work(state, laws)] + [p.result() for p in pending]
-        group.adopt_chunks()  # type: ignore[attr-defined]
+        group.adopt_chunks()
         return max(peaks), group.incidence.sum(group.scratch("core.f", group.complex))
 
     def close(self) -> None:

@@ -31,6 +31,16 @@ def test_chunks_carry_line_walls_and_wall_friction_switches() -> None:
     )
 
 
+def test_only_pair_groups_are_chunked() -> None:
+    """Line-wall contacts stay whole however low thread_from is: chunks are pair groups."""
+    overrides = ['walls.model="line_wall"', "numerics.threads=2", "numerics.thread_from=1"]
+    sim = granflow.Simulation(granflow.Scene.load("small_hopper", overrides, ["walls.diameters"]))
+    sim.run(1500)
+    pool, lines = sim.engine._pool, sim.engine.lines
+    assert pool is not None and lines is not None and lines.size
+    assert pool.takes(sim.engine.pairs) and not pool.takes(lines)
+
+
 def test_small_groups_stay_on_one_thread() -> None:
     sim = granflow.Simulation(granflow.load_scene("small_hopper", ["numerics.threads=2"]))
     sim.run(200)
