@@ -37,10 +37,13 @@ NEVER = 2**62  # the step of a trigger that never fires again
 
 
 class Operations:
-    """The run's sources, controllers and observers, and what a checkpoint keeps of them:
-    each named plugin's state under its scene name (``sources.NAME``, ...)."""
+    """The run's sources, controllers and observers, serving ``host``, and what a
+    checkpoint keeps of them: each named plugin's state under its scene name
+    (``sources.NAME``, ...)."""
 
-    def __init__(self, scene: Scene, plugins: PluginManager, observers: list[Observer]) -> None:
+    def __init__(
+        self, scene: Scene, plugins: PluginManager, observers: list[Observer], host: Simulation
+    ) -> None:
         sources = create_plugins(plugins, "source", scene.table("sources"), "sources")
         controllers = create_plugins(
             plugins, "controller", scene.table("controllers"), "controllers"
@@ -60,7 +63,7 @@ class Operations:
         self._acting = False  # sources and controllers are being serviced
         self._observing: int | None = None  # index of the observer being serviced
         self._caught_up: set[int] = set()  # observers that saw the resume step before
-        self._host: Simulation | None = None
+        self._host = host
 
     def _each_observer(self, call: Callable[[Observer], object]) -> None:
         """``call`` each observer with ``reading`` naming it (restored after: a publish
@@ -73,18 +76,23 @@ class Operations:
         finally:
             self.reading = outer
 
-    def bind(self, host: Simulation) -> None:
+    def _actors(self) -> list[Source | Controller]:
+        """The sources, then the controllers: the plugins that may change the run."""
+        return [*self.sources, *self.controllers]
+
+    def bind(self) -> None:
         """Bind every plugin to the simulation it serves (once, before anything runs)."""
-        self._host = host
-        for plugin in (*self.sources, *self.controllers):
+        host = self._host
+        for plugin in self._actors():
             plugin.bind(host)
         self._each_observer(lambda observer: observer.bind(host))
 
     def next_due(self, step: int) -> int:
         """The first step >= ``step`` at which some trigger fires."""
+        plugins: list[Source | Controller | Observer] = [*self._actors(), *self.observers]
         due = [
             n
-            for item in (*self.sources, *self.controllers, *self.observers)
+            for item in plugins
             if item.trigger is not None and (n := item.trigger.next_step(step)) is not None
         ]
         return min(due, default=NEVER)
@@ -119,7 +127,7 @@ class Operations:
         host, outer = self._host, self.reading
         self.reading = None  # they may act, even on a note an observer made
         try:
-            for plugin in (*self.sources, *self.controllers):
+            for plugin in self._actors():
                 plugin.on_event(host, event)
         finally:
             self.reading = outer

@@ -47,9 +47,8 @@ class Run:
         self.stopped: str | None = None  # why the run ended before its steps (``stop``)
         self.resumed = False
         self.checks = StabilityChecks(system, engine)
-        self.operations = Operations(self.scene, plugins, observers)
+        self.operations = Operations(self.scene, plugins, observers, host)
         self.events = EventLog(self.operations.deliver)
-        self._host = host
         self._started = False
         self._finished: dict[str, Any] | None = None
         self._wall_time = 0.0
@@ -58,7 +57,7 @@ class Run:
 
     def bind(self) -> None:
         """Bind the plugins to the simulation (once the engine has its walls)."""
-        self.operations.bind(self._host)
+        self.operations.bind()
 
     @property
     def time(self) -> float:
@@ -93,13 +92,13 @@ class Run:
         """Take particles (by index into the state) out of play; returns their ids."""
         self._refuse_observer("discharge particles")
         s = self.system.state
-        index = np.asarray(index, np.intp)
-        index = index[s.alive[index]]
-        if len(index) == 0:
+        rows = np.asarray(index, np.intp)
+        rows = rows[s.alive[rows]]
+        if len(rows) == 0:
             return np.empty(0, np.int64)
-        ids = s.ids[index].copy()
-        self.checks.transfer(index, -1.0)  # they take their energy with them
-        self.engine.park(index, ids)
+        ids = s.ids[rows].copy()
+        self.checks.transfer(rows, -1.0)  # they take their energy with them
+        self.engine.park(rows, ids)
         self._emit(events.DISCHARGED, ids, reason=reason)
         return ids
 
