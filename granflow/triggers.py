@@ -50,7 +50,7 @@ class Periodic(Trigger):
         if self.period < 1:
             raise ValueError(f"period must be >= 1, got {self.period}")
 
-    def next_step(self, step: int) -> int | None:
+    def next_step(self, step: int) -> int:
         if step <= self.phase:
             return self.phase
         return self.phase + -(-(step - self.phase) // self.period) * self.period
@@ -76,7 +76,7 @@ class After(Trigger):
 
     start: int
 
-    def next_step(self, step: int) -> int | None:
+    def next_step(self, step: int) -> int:
         return max(step, self.start + 1)
 
 
@@ -100,10 +100,13 @@ class And(Trigger):
     def next_step(self, step: int) -> int | None:
         candidate: int | None = step
         while candidate is not None:
-            nexts = [t.next_step(candidate) for t in self.triggers]
-            if any(n is None for n in nexts):
-                return None
-            top = max(nexts)  # type: ignore[type-var]
+            nexts: list[int] = []
+            for t in self.triggers:
+                n = t.next_step(candidate)
+                if n is None:
+                    return None
+                nexts.append(n)
+            top = max(nexts)
             if all(n == top for n in nexts):
                 return top
             candidate = top
