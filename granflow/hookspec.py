@@ -49,7 +49,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 
 
 @hookspec
-def granflow_force_laws() -> dict[str, type[ForceLaw]]:
+def granflow_force_laws() -> dict[str, type[ForceLaw] | str]:
     """Force laws, by the name a scene uses under ``[forces.NAME]``.
 
     Each class subclasses ``granflow.ForceLaw``; its ``__init__`` parameters are the table's
@@ -57,7 +57,7 @@ def granflow_force_laws() -> dict[str, type[ForceLaw]]:
 
 
 @hookspec
-def granflow_wall_models() -> dict[str, type[WallModel]]:
+def granflow_wall_models() -> dict[str, type[WallModel] | str]:
     """Wall models, by the name of ``[walls] model = NAME``.
 
     Each subclasses ``granflow.WallModel``; the ``[walls]`` table's other keys are its
@@ -65,14 +65,14 @@ def granflow_wall_models() -> dict[str, type[WallModel]]:
 
 
 @hookspec
-def granflow_integrators() -> dict[str, type[Integrator]]:
+def granflow_integrators() -> dict[str, type[Integrator] | str]:
     """Integrators, by the name of ``[integrator] name = NAME``.
 
     Each subclasses ``granflow.Integrator``. Read when any scene is built."""
 
 
 @hookspec
-def granflow_sources() -> dict[str, type[Source]]:
+def granflow_sources() -> dict[str, type[Source] | str]:
     """Sources and sinks, by the name of ``[sources.NAME]``.
 
     Each subclasses ``granflow.Source``. Read when a scene with a ``[sources]`` table is
@@ -80,7 +80,7 @@ def granflow_sources() -> dict[str, type[Source]]:
 
 
 @hookspec
-def granflow_controllers() -> dict[str, type[Controller]]:
+def granflow_controllers() -> dict[str, type[Controller] | str]:
     """Controllers, by the name of ``[controllers.NAME]``.
 
     Each subclasses ``granflow.Controller``: it may emit events and stop the run, which an
@@ -88,7 +88,7 @@ def granflow_controllers() -> dict[str, type[Controller]]:
 
 
 @hookspec
-def granflow_observers() -> dict[str, type[Observer]]:
+def granflow_observers() -> dict[str, type[Observer] | str]:
     """Observers, by the name of ``[observers.NAME]``.
 
     Each subclasses ``granflow.Observer``, which reads the run and never changes it. Read
@@ -96,7 +96,7 @@ def granflow_observers() -> dict[str, type[Observer]]:
 
 
 @hookspec
-def granflow_recorders() -> dict[str, type[Observer]]:
+def granflow_recorders() -> dict[str, type[Observer] | str]:
     """Observers that ``granflow run`` adds to a scene unless ``--no-record``: subclasses of
     ``granflow.Recorder`` (a ``granflow.LiveRecorder`` if ``--view`` may stream it).
 
