@@ -20,7 +20,7 @@ import numpy as np
 from . import overlaps
 from .errors import SceneError
 from .geometry import FILL_LIMIT, Hopper, outlet_gap, place_lattice, place_random, segment_gap
-from .interfaces import PHASES, ForceLaw, Integrator, Segment, WallSet
+from .interfaces import PHASES, ForceLaw, Integrator, Segment, WallModel, WallSet
 from .plugins import PluginManager
 from .scene import Scene
 from .state import ParticleState
@@ -46,7 +46,7 @@ def build_walls(
     if not segments:
         return WallSet()
     params = {k: v for k, v in scene.table("walls").items() if k != "segments"}
-    model = plugins.create("wall_model", params.pop("model"), params, "walls")
+    model: WallModel = plugins.create("wall_model", params.pop("model"), params, "walls")
     return model.build(segments, rng, scene.d0)
 
 
@@ -246,7 +246,8 @@ def create_force_laws(scene: Scene, plugins: PluginManager) -> list[ForceLaw]:
 def create_integrator(scene: Scene, plugins: PluginManager) -> Integrator:
     """The scene's integrator with its parameters."""
     params = dict(scene.table("integrator"))
-    return plugins.create("integrator", params.pop("name"), params, "integrator")
+    integrator: Integrator = plugins.create("integrator", params.pop("name"), params, "integrator")
+    return integrator
 
 
 def create_plugins(

@@ -4,6 +4,7 @@ to, with the plugins that could not be used kept apart (``PluginManager.broken``
 from __future__ import annotations
 
 import inspect
+from abc import ABCMeta
 from collections.abc import Iterator, Mapping
 from contextlib import suppress
 from importlib.metadata import EntryPoint
@@ -18,7 +19,7 @@ def unfit(base: type, kind: str, name: str, entry: object) -> str | None:
     if not (inspect.isclass(entry) and issubclass(entry, base)):
         what = _path(entry) if inspect.isclass(entry) else repr(entry)
         return f"{kind} {name!r} = {what} is not a subclass of granflow.{base.__name__}"
-    if inspect.isabstract(entry):
+    if isinstance(entry, ABCMeta) and inspect.isabstract(entry):
         missing = ", ".join(sorted(entry.__abstractmethods__))
         return (
             f"{kind} {name!r} = {_path(entry)} does not implement {missing} "

@@ -10,7 +10,7 @@ cannot express, is refused in one line naming the scene field and the plugin's c
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ..errors import PluginError, SceneError
 from .lammps_model import Evaporate, FrozenDiscs, LammpsContact, NotExpressible, PairModel
@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from .exportable import Exportable
 
 HOOK = "granflow_lammps_mappings"
+P = TypeVar("P")  # the kind of part a mapping gives
 
 
 def class_path(cls: type) -> str:
@@ -46,8 +47,8 @@ class LammpsMappings:
                 self._functions[cls], owners[cls] = function, owner
 
     def part(
-        self, plugin: object, table: str, field: str, value: Any, expected: type, *args: Any
-    ) -> Any:
+        self, plugin: object, table: str, field: str, value: Any, expected: type[P], *args: Any
+    ) -> P:
         """``plugin``'s part, checked to be an ``expected``: the mapping of its class called
         with it and ``args``. A plugin without one is refused as ``field`` = ``value``, a
         parameter its mapping says LAMMPS cannot express as ``table.param``."""
