@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 import subprocess
 import sys
@@ -9,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from granflow.cli import main
+from granflow.cli import COMMANDS, main
 
 SUMMARY_KEYS = {
     "scene",
@@ -170,3 +171,13 @@ def test_resume_refuses_its_own_folder_and_missing_files(
     assert resumed["steps"] == 300
     assert main(["run", "--resume", str(tmp_path / "none.mcap"), "--out", str(tmp_path)]) == 2
     assert main(["analyze", str(tmp_path / "none.mcap")]) == 2
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_every_command_module_adds_its_options_and_handles_itself(name: str) -> None:
+    """What granflow.cli.CommandModule promises of each command's module."""
+    module = COMMANDS[name].load()
+    options = inspect.signature(module.add_arguments)
+    handle = inspect.signature(module.handle)
+    assert list(options.parameters) == ["parser"] and options.return_annotation == "None"
+    assert list(handle.parameters) == ["args"] and handle.return_annotation == "int"

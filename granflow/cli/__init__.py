@@ -14,13 +14,20 @@ import importlib
 import io
 import sys
 from dataclasses import dataclass
-from types import ModuleType
-from typing import NoReturn
+from typing import NoReturn, Protocol
 
 from .. import __version__
 from ..errors import GranflowError
 from ..outputs import output_path
 from .exits import reported
+
+
+class CommandModule(Protocol):
+    """What a command's module provides: its options, and the command itself (an exit code)."""
+
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None: ...
+
+    def handle(self, args: argparse.Namespace) -> int: ...
 
 
 @dataclass(frozen=True)
@@ -31,7 +38,7 @@ class Command:
     help: str
     description: str | None = None
 
-    def load(self) -> ModuleType:
+    def load(self) -> CommandModule:
         """The command's module (imported now, on first use)."""
         return importlib.import_module(f"{__name__}.{self.module}")
 

@@ -112,7 +112,8 @@ def _live_viewer(run: driver.Run, mode: str) -> Viewer:
     """Start a viewer and point the run's live recorders at it."""
     from ..record import viewer
 
-    recorders = run.recorders(LiveRecorder)
+    # a class to look recorders up by, never instantiated (what type-abstract guards against)
+    recorders = run.recorders(LiveRecorder)  # type: ignore[type-abstract]
     if not recorders:
         raise SceneError("--view", mode, "needs the Rerun recording (leave out --no-record)")
     live = viewer.start(viewer.default_mode() if mode == "auto" else mode)
