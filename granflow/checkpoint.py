@@ -20,6 +20,7 @@ import numpy as np
 
 from .engine import Engine
 from .inputs import npz_arrays
+from .io import save_npz
 from .plugins import PluginManager
 from .run import Run
 from .scene import Scene
@@ -58,7 +59,7 @@ def capture(scene: Scene, system: System, engine: Engine, run: Run) -> bytes:
     }
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
     buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
+    save_npz(buffer, arrays, compress=False)
     return buffer.getvalue()
 
 

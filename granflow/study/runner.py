@@ -65,14 +65,12 @@ def _notes(before: list[str], during: list[Any], t0: float) -> dict[str, Any]:
 def _analyze(folder: Path) -> None:
     """``analysis.npz`` (the arrays: spectra, density, snapshots) and then
     ``analysis.json`` with the figures, so that a present ``analysis.json`` means both."""
-    import numpy as np
-
     from ..analysis.report import analyze, write
-    from ..io import atomic_write
+    from ..io import atomic_write, save_npz
     from ..record.reader import read_record
 
     analysis = analyze(read_record(folder / "run.mcap"))
-    atomic_write(folder / ARRAYS, lambda handle: np.savez_compressed(handle, **analysis.arrays))
+    atomic_write(folder / ARRAYS, lambda handle: save_npz(handle, analysis.arrays))
     write(analysis, folder)
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from granflow import Observer, Simulation
 from granflow.analysis import BOX, AxisColumn, WindowMean
 from granflow.errors import require
-from granflow.io import atomic_write
+from granflow.io import atomic_write, save_npz
 from granflow.params import Param, declare, integer, positive_real, text
 from granflow.triggers import Periodic
 
@@ -95,4 +95,4 @@ class DensityProbe(Observer):
             "box": np.array(self.grid.box),
             "n_avg": np.array(self.n_avg),
         }
-        atomic_write(simulation.output_dir / self.file, lambda f: np.savez_compressed(f, **arrays))
+        atomic_write(simulation.output_dir / self.file, lambda f: save_npz(f, arrays))

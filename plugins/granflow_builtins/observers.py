@@ -10,7 +10,7 @@ import numpy as np
 from granflow import Observer, Simulation
 from granflow.bits import platform_key
 from granflow.errors import SceneError, require
-from granflow.io import atomic_write
+from granflow.io import atomic_write, save_npz
 from granflow.params import Param, array_of, declare, integer, optional, text
 from granflow.triggers import periodic_or_at
 
@@ -97,6 +97,4 @@ class Snapshots(Observer):
         for k, frame in enumerate(self.frames):
             for key in ("ids", "pos", "diam"):
                 arrays[f"{key}_{k}"] = frame[key]
-        atomic_write(
-            simulation.output_dir / self.file, lambda handle: np.savez_compressed(handle, **arrays)
-        )
+        atomic_write(simulation.output_dir / self.file, lambda handle: save_npz(handle, arrays))
