@@ -247,7 +247,9 @@ class Frozen(dict[str, Any]):
     def __delitem__(self, key: str) -> None:
         self._refuse()
 
-    def __ior__(self, other: Any) -> NoReturn:
+    # mypy holds a dict subclass's |= to dict's |, which no refusal (nor typeshed's own
+    # dict.__ior__) matches
+    def __ior__(self, other: Any) -> NoReturn:  # type: ignore[misc]
         self._refuse()
 
     def clear(self) -> None:
@@ -266,10 +268,10 @@ class Frozen(dict[str, Any]):
         self._refuse()
 
     def __reduce__(self) -> tuple[type, tuple[dict[str, Any]]]:
-        return dict, (thaw(self),)
+        return dict, (thaw_table(self),)
 
     def __deepcopy__(self, memo: dict[int, Any]) -> dict[str, Any]:
-        return thaw(self)
+        return thaw_table(self)
 
 
 def freeze(value: Any) -> Any:
@@ -284,10 +286,15 @@ def freeze(value: Any) -> Any:
 def thaw(value: Any) -> Any:
     """A plain, changeable deep copy of ``value``: dicts and lists again."""
     if isinstance(value, dict):
-        return {key: thaw(item) for key, item in value.items()}
+        return thaw_table(value)
     if isinstance(value, list | tuple):
         return [thaw(item) for item in value]
     return value
+
+
+def thaw_table(table: dict[str, Any]) -> dict[str, Any]:
+    """``thaw`` of a table: a plain dict of plain values."""
+    return {key: thaw(item) for key, item in table.items()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -306,7 +313,7 @@ class Scene:
     d0: float = field(init=False)
 
     def __post_init__(self) -> None:
-        data = thaw(self.data)
+        data = thaw_table(self.data)
         for section in FILLED:
             data.setdefault(section, {})
         _validate(data)
@@ -367,12 +374,13 @@ class Scene:
 
     def to_dict(self) -> dict[str, Any]:
         """The scene's tables as a plain dict of dicts and lists, the caller's to change."""
-        return thaw(self.data)
+        return thaw_table(self.data)
 
     # -- tables ---------------------------------------------------------------------------
     def table(self, name: str) -> dict[str, Any]:
         """A top-level table, read-only (empty if absent)."""
-        return self.data.get(name, Frozen())
+        table: dict[str, Any] = self.data.get(name, Frozen())
+        return table
 
 
 # -- validation ---------------------------------------------------------------------------
