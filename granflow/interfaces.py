@@ -48,7 +48,7 @@ class ForceLaw(ABC):
     attraction gives energy to the particles it pulls together).
     """
 
-    phase: ClassVar[str] = "normal"
+    phase: str = "normal"  # the class's, or an instance's own where a parameter sets it
     history: ClassVar[tuple[str, ...]] = ()
     passive: ClassVar[bool] = False
 
