@@ -13,6 +13,7 @@ True
 
 from __future__ import annotations
 
+import importlib
 import platform
 
 import numpy as np
@@ -21,10 +22,10 @@ import numpy as np
 def simd_level() -> str:
     """The SIMD targets numpy dispatches to here, joined by ``+`` (``X86_V3``), or its
     baseline when every dispatch target is unavailable or switched off."""
-    try:
-        from numpy._core import _multiarray_umath as umath
+    try:  # a private module, without stubs: its three attributes are read as they are
+        umath = importlib.import_module("numpy._core._multiarray_umath")
     except ImportError:  # numpy 1.x
-        from numpy.core import _multiarray_umath as umath  # type: ignore[no-redef]
+        umath = importlib.import_module("numpy.core._multiarray_umath")
     enabled = [t for t in umath.__cpu_dispatch__ if umath.__cpu_features__.get(t)]
     return "+".join(enabled) or "baseline " + "+".join(umath.__cpu_baseline__)
 

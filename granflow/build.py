@@ -64,7 +64,8 @@ def masses(scene: Scene, diameters: np.ndarray) -> np.ndarray:
     """Masses by the scene's mass law: m(d0) * (d/d0)^3 (sphere) or ^2 (disc)."""
     p = scene.table("particles")
     exponent = 3.0 if p["mass_law"] == "sphere" else 2.0
-    return p["mass"] * (np.asarray(diameters) / scene.d0) ** exponent
+    mass: float = p["mass"]
+    return mass * (np.asarray(diameters, np.float64) / scene.d0) ** exponent
 
 
 def warn_outside(hopper: Hopper | None, pos: np.ndarray, given: list[list[float]]) -> None:
@@ -151,13 +152,19 @@ def build_particles(
     return state, float(diam.mean()) if len(diam) else scene.d0
 
 
+def region(particles: dict[str, Any]) -> tuple[float, float, float, float]:
+    """``particles.region``, (x0, x1, y0, y1): four reals, checked by the scene."""
+    x0, x1, y0, y1 = (float(v) for v in particles["region"])
+    return x0, x1, y0, y1
+
+
 def check_fill(
     scene: Scene, hopper: Hopper | None, walls: WallSet, needed: float, count: int
 ) -> None:
     """Refuse at once particles whose area ``needed`` random placement cannot fit."""
     p = scene.table("particles")
     if "region" in p:
-        x0, x1, y0, y1 = p["region"]
+        x0, x1, y0, y1 = region(p)
         room = (x1 - x0) * (y1 - y0)
     elif hopper is not None:  # the wedge inside the wall discs, above the outlet
         wall_d = float(walls.disc_diam.max(initial=0.0))
@@ -184,7 +191,7 @@ def lattice_positions(
     gap = 1e-3 * scene.d0
     inside = None
     if "region" in p:
-        box = tuple(float(v) for v in p["region"])
+        box = region(p)
     elif hopper is not None:
         box = hopper.box(2.0 * gap, hopper.height)  # clear of a floor's discs, tops at y = 0
         inside = hopper.interior(0.5 * float(diam.max(initial=0.0)) + gap)
@@ -212,7 +219,7 @@ def random_positions(
     p = scene.table("particles")
     inside = None
     if "region" in p:
-        box = tuple(float(v) for v in p["region"])
+        box = region(p)
     elif hopper is not None:
         box = hopper.box(2.0 * scene.d0, hopper.height)
         wall_d = float(walls.disc_diam.max(initial=0.0))

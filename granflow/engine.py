@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .build import create_force_laws, create_integrator
 from .contacts import ContactBatch, LineContacts, PairContacts
@@ -64,11 +65,11 @@ class Engine:
         )
 
     # -- walls that come and go (gates) ------------------------------------------------------
-    def add_wall_segments(self, tag: str, a: np.ndarray, b: np.ndarray, friction: bool) -> None:
+    def add_wall_segments(self, tag: str, a: ArrayLike, b: ArrayLike, friction: bool) -> None:
         """Add exact line walls under ``tag`` (for example a gate across an outlet)."""
-        a = np.atleast_1d(np.asarray(a, np.complex128))
-        b = np.atleast_1d(np.asarray(b, np.complex128))
-        self._line_segments[tag] = (a, b, np.full(len(a), 1.0 if friction else 0.0))
+        ends_a = np.atleast_1d(np.asarray(a, np.complex128))
+        ends_b = np.atleast_1d(np.asarray(b, np.complex128))
+        self._line_segments[tag] = (ends_a, ends_b, np.full(len(ends_a), 1.0 if friction else 0.0))
         self._sync_lines()
 
     def remove_wall_segments(self, tag: str) -> None:

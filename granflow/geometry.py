@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from .interfaces import Segment
@@ -72,7 +73,7 @@ class Hopper:
         """A predicate: True for points inside the wedge, at least ``margin`` from both walls."""
         tan_half, cos_half = self.tan_half, math.cos(math.radians(self.theta) / 2.0)
 
-        def inside(z: np.ndarray) -> np.ndarray:
+        def inside(z: NDArray[np.complex128]) -> NDArray[np.bool_]:
             half_width = self.outlet / 2.0 + z.imag * tan_half
             return (np.abs(z.real) + margin / cos_half <= half_width) & (z.imag >= 0)
 

@@ -13,6 +13,8 @@ their own positions and are not checked here: random places never overlap, and a
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -25,7 +27,7 @@ START_OVERLAP = 1e-9  # the default particles.start_overlap: rounding, not an ov
 
 
 def check_start(
-    table: dict, pos: np.ndarray, diam: np.ndarray, walls: WallSet, max_overlap: float
+    table: dict[str, Any], pos: np.ndarray, diam: np.ndarray, walls: WallSet, max_overlap: float
 ) -> None:
     """The overlaps of the explicit particles of ``table`` (the scene's ``[particles]``),
     with each other and with ``walls``, against ``particles.start_overlap`` and
@@ -54,7 +56,9 @@ def pair_overlaps(pos: np.ndarray, diam: np.ndarray) -> tuple[np.ndarray, np.nda
     return i[order], j[order], share[order]
 
 
-def check_particles(positions: list, pos: np.ndarray, diam: np.ndarray, allowed: float) -> None:
+def check_particles(
+    positions: Sequence[Sequence[float]], pos: np.ndarray, diam: np.ndarray, allowed: float
+) -> None:
     """Refuse (SceneError on ``particles.positions``) pairs overlapping by more than
     ``allowed`` of their mean diameter, naming the largest."""
     i, j, share = pair_overlaps(pos, diam)
@@ -124,7 +128,7 @@ def wall_overlaps(
 
 
 def check_walls(
-    positions: list,
+    positions: Sequence[Sequence[float]],
     pos: np.ndarray,
     diam: np.ndarray,
     walls: WallSet,

@@ -424,7 +424,7 @@ def declare(**params: Param) -> Callable[[Callable[..., None]], Callable[..., No
     return wrap
 
 
-def parameters_of(cls: type) -> dict[str, Param] | None:
+def parameters_of(cls: type[object]) -> dict[str, Param] | None:
     """The declared parameters of a plugin class (None when it declares none)."""
     return getattr(cls.__init__, _DECLARED, None)
 

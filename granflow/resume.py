@@ -40,12 +40,13 @@ def _plugin_param(section: str, rest: str, scene: Scene, plugins: PluginManager)
     for kind, spec in KINDS.items():
         if spec.section != section:
             continue
+        name: str | None
         if spec.key is None:  # [section.NAME] tables, one per plugin
             name, _, parameter = rest.partition(".")
         else:  # one [section] table whose key names the plugin
             name, parameter = scene.table(section).get(spec.key), rest
         registry = plugins.registry(kind)
-        if name not in registry:
+        if name is None or name not in registry:
             return None
         return (parameters_of(registry[name]) or {}).get(parameter)
     return None

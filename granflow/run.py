@@ -13,6 +13,7 @@ import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import __version__, events
 from .bits import platform_key
@@ -102,7 +103,7 @@ class Run:
         self._emit(events.DISCHARGED, ids, reason=reason)
         return ids
 
-    def add_wall_segments(self, tag: str, a: np.ndarray, b: np.ndarray, friction: bool) -> None:
+    def add_wall_segments(self, tag: str, a: ArrayLike, b: ArrayLike, friction: bool) -> None:
         """Add exact line walls under ``tag`` (a gate across an outlet)."""
         self._refuse_observer("change the walls")
         self.engine.add_wall_segments(tag, a, b, friction)

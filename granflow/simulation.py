@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import checkpoint
 from .engine import Engine
@@ -172,7 +173,7 @@ class Simulation:
         """Take particles (by index into ``state``) out of play; returns their ids."""
         return self._run.discharge(index, reason)
 
-    def add_wall_segments(self, tag: str, a: np.ndarray, b: np.ndarray, friction: bool) -> None:
+    def add_wall_segments(self, tag: str, a: ArrayLike, b: ArrayLike, friction: bool) -> None:
         """Add exact line walls under ``tag`` (for example a gate across an outlet)."""
         self._run.add_wall_segments(tag, a, b, friction)
 

@@ -99,7 +99,8 @@ def estimate(
             f"{over(dt, report.dt_limit)}) of {type(integrator).__name__} at impact speed "
             f"{speed:.3g}"
         )
-    elif report.steps_per_collision is not None:
+    elif report.steps_per_collision is not None and report.suggested_dt is not None:
+        # (both are set together: a collision time gives a stable limit)
         if report.steps_per_collision < MIN_STEPS_PER_COLLISION:
             steps, wanted = apart(report.steps_per_collision, MIN_STEPS_PER_COLLISION)
             suggested, present = apart(report.suggested_dt, dt)
