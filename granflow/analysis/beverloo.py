@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import curve_fit
 
 RHO = 0.82 / (math.pi / 4)  # particles per d0^2 of a dense random packing
@@ -21,17 +22,18 @@ EXPONENT = 1.5
 
 
 def beverloo_law(
-    outlet: np.ndarray,
+    outlet: ArrayLike,
     C: float,
     k: float,
     rho: float = 1.0,
     g: float = 10.0,
     d: float = 1.0,
     beta: float = EXPONENT,
-) -> np.ndarray:
+) -> NDArray[np.float64]:
     """W = C rho sqrt(g) (D - k d)^beta, zero where D <= k d; beta = 3/2 is Beverloo's."""
-    D = np.asarray(outlet, float)
-    return C * rho * np.sqrt(g) * np.clip(D - k * d, 0.0, None) ** beta
+    D = np.asarray(outlet, np.float64)
+    rate: NDArray[np.float64] = C * rho * np.sqrt(g) * np.clip(D - k * d, 0.0, None) ** beta
+    return rate
 
 
 def coefficient(

@@ -176,7 +176,7 @@ class GaussianField:
         w = np.broadcast_to(np.asarray(weights, float), p.shape)
         ok = np.isfinite(p)
         p, w = p[ok], w[ok]
-        out = np.zeros(self.points.size)
+        out: np.ndarray = np.zeros(self.points.size)
         if p.size:
             tree = cKDTree(np.column_stack((p.real, p.imag)))
             pairs = self._tree.sparse_distance_matrix(
@@ -205,7 +205,7 @@ class AxisColumn:
     top: float = 60.0
 
     @classmethod
-    def of_scene(cls, scene: dict) -> AxisColumn:
+    def of_scene(cls, scene: dict[str, Any]) -> AxisColumn:
         """The column a scene's ``[observers.density]`` table sets (the paper's without one)."""
         table = scene.get("observers", {}).get("density", {})
         keys = ("box", "probe_height", "top")
@@ -239,30 +239,33 @@ class WindowMean:
         if self.n_avg < 1 or self.stride < 1:
             raise ValueError("n_avg and stride must be >= 1")
         self._buf: np.ndarray | None = None  # ring of the last n_avg fields, slot = index % n_avg
-        self._total: np.ndarray | None = None
+        self._total: np.ndarray = np.zeros(0)  # the ring's running sum, made with it
         self.n_seen = 0
         self._means: list[np.ndarray] = []
         self._ends: list[int] = []
 
-    def _start(self, shape: tuple[int, ...]) -> None:
-        self._buf = np.zeros((self.n_avg, *shape))
-        self._total = np.zeros(shape)
+    def _ring(self, shape: tuple[int, ...]) -> np.ndarray:
+        """The ring, made with its running sum at the first field (of that field's shape)."""
+        if self._buf is None:
+            self._buf = np.zeros((self.n_avg, *shape))
+            self._total = np.zeros(shape)
+        return self._buf
 
     def _due(self, index: np.ndarray | int) -> np.ndarray | bool:
         """Whether a window ends at frame ``index``."""
         k = np.asarray(index) + 1 - self.n_avg
-        return (k >= 0) & (k % self.stride == 0)
+        due: np.ndarray | bool = (k >= 0) & (k % self.stride == 0)
+        return due
 
     def add(self, value: np.ndarray) -> np.ndarray | None:
         """Add the next frame's field; returns the window mean if a window ends here."""
         v = np.asarray(value, float)
-        if self._buf is None:
-            self._start(v.shape)
+        buf = self._ring(v.shape)
         slot = self.n_seen % self.n_avg
-        self._total += v - self._buf[slot]
-        self._buf[slot] = v
+        self._total += v - buf[slot]
+        buf[slot] = v
         if slot == self.n_avg - 1:
-            self._total = self._buf.sum(axis=0)  # keeps a float running sum from drifting
+            self._total = buf.sum(axis=0)  # keeps a float running sum from drifting
         index = self.n_seen
         self.n_seen += 1
         if not self._due(index):
@@ -275,24 +278,23 @@ class WindowMean:
     def extend(self, values: np.ndarray) -> np.ndarray:
         """Add consecutive fields ``(n, ...)`` in one pass; returns the means they complete."""
         v = np.asarray(values, float)
-        if self._buf is None:
-            self._start(v.shape[1:])
+        buf = self._ring(v.shape[1:])
         n = len(v)
         if n == 0:
-            return np.empty((0, *self._buf.shape[1:]))
+            return np.empty((0, *buf.shape[1:]))
         h = min(self.n_seen, self.n_avg)
         g0 = self.n_seen - h  # frame index of chain[0]
-        history = self._buf[(g0 + np.arange(h)) % self.n_avg]
+        history = buf[(g0 + np.arange(h)) % self.n_avg]
         chain = np.concatenate((history, v))
         cums = np.concatenate((np.zeros((1, *v.shape[1:])), np.cumsum(chain, axis=0)))
         new = np.arange(self.n_seen, self.n_seen + n)
         ends = new[self._due(new)]
         pos = ends - g0 + 1
-        means = (cums[pos] - cums[pos - self.n_avg]) / self.n_avg
+        means: np.ndarray = (cums[pos] - cums[pos - self.n_avg]) / self.n_avg
         m = min(len(chain), self.n_avg)
-        self._buf[(g0 + len(chain) - m + np.arange(m)) % self.n_avg] = chain[-m:]
+        buf[(g0 + len(chain) - m + np.arange(m)) % self.n_avg] = chain[-m:]
         self.n_seen += n
-        self._total = self._buf.sum(axis=0)
+        self._total = buf.sum(axis=0)
         self._means.extend(means)
         self._ends.extend(ends.tolist())
         return means

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -116,7 +117,7 @@ class FlowState:
     jammed_at_s: float | None
 
 
-def flow_state(events: list[dict], t_end: float, remaining: int) -> FlowState:
+def flow_state(events: list[dict[str, Any]], t_end: float, remaining: int) -> FlowState:
     """The run's flow state from its events: flowing at ``t_end`` when particles remain and
     one left within ``FLOW_QUIET``; jammed from the ``since`` of the last ``clog_started``
     that no ``clog_ended`` follows (the ``clogs`` controller's events).

@@ -47,7 +47,7 @@ class Analysis:
 
 def _density(
     record: Record, frames: list[Frame], dt: float, column: AxisColumn
-) -> tuple[dict, dict]:
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """Probe series and space-time column: published windows if any, else from frames."""
     published = record.measurements("density")
     if published:
@@ -97,7 +97,7 @@ def _axis_flow(frames: list[Frame], window: list[float]) -> float:
 
 def _spectrum(
     t: np.ndarray, probe: np.ndarray, speeds: np.ndarray, n_avg_steps: int, dt: float, seed: int
-) -> tuple[dict, dict]:
+) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The probe's spectrum: a slope only on a band below the cut-offs at least a decade and
     20 bins wide (else why not), its error from the bins and from moving the band's edges;
     above the transit frequency the data's slope beside the null model's."""
@@ -272,10 +272,10 @@ def analyze(record: Record) -> Analysis:
         v, lag = wave_speed(t_density[steady], heights, axis[steady][:, :9])
         r["wave_speed"] = v  # d0/s, > 0: density fluctuations travel upwards
         r["wave_lag_per_box_s"] = lag
-        r["axis_flow_speed"] = flow = _axis_flow(frames, steady_window)  # < 0: moving down
-        if math.isfinite(flow) and flow != 0:
+        r["axis_flow_speed"] = axis_speed = _axis_flow(frames, steady_window)  # < 0: down
+        if math.isfinite(axis_speed) and axis_speed != 0:
             # waves at the material's speed alias in k above |v| / (2 box): fit below that
-            f_max = abs(flow) / (2 * column.box)
+            f_max = abs(axis_speed) / (2 * column.box)
             split = wave_split(
                 t_density[steady], density_arrays["density_heights"], axis[steady], f_max=f_max
             )

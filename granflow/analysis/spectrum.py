@@ -15,8 +15,10 @@ standard error.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy import signal
 from scipy.optimize import brentq
 from scipy.special import polygamma
@@ -89,12 +91,15 @@ class Band:
         return float(np.log10(self.f_hi / self.f_lo))
 
 
+Detrend = Literal["linear", "constant"] | None  # what scipy.signal.detrend may remove
+
+
 def power_spectrum(
     series: np.ndarray,
     dt: float,
     n_segments: int = 4,
     window: str = "hann",
-    detrend: str | None = "constant",
+    detrend: Detrend = "constant",
 ) -> Spectrum:
     """PSD of a series sampled every ``dt``, averaged over ``n_segments`` disjoint segments.
 
@@ -229,9 +234,8 @@ def cutoffs(n_avg: int, frame_dt: float, speed: float, box: float = BOX) -> tupl
     return 1.0 / (n_avg * frame_dt), abs(speed) / box
 
 
-def _boxcar_tilt(x: np.ndarray) -> np.ndarray:
+def _boxcar_tilt(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """d ln sinc^2(x) / d ln x = 2 (pi x cot(pi x) - 1), for 0 <= x < 1."""
-    x = np.asarray(x, float)
     px = np.pi * x
     with np.errstate(divide="ignore", invalid="ignore"):
         exact = 2.0 * (px / np.tan(px) - 1.0)
@@ -247,7 +251,7 @@ def measurement_tilt(
     Both are boxcars (durations b / v and n_avg dt), so the slope added is the sum of two
     2 (pi x cot(pi x) - 1) terms; it is 0 at low frequency and diverges at the first cut-off.
     """
-    f = np.asarray(freq, float)
+    f = np.asarray(freq, np.float64)
     return _boxcar_tilt(f * n_avg * frame_dt) + _boxcar_tilt(f * box / abs(speed))
 
 
@@ -357,7 +361,7 @@ def shot_noise_spectrum(
     *,
     n_segments: int = 4,
     window: str = "hann",
-    detrend: str | None = "constant",
+    detrend: Detrend = "constant",
     centre: complex = 6j,
     box: float = BOX,
     n_avg: int = N_AVG,

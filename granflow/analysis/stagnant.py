@@ -21,4 +21,5 @@ def stagnant_ids(frames: Sequence[Frame], window: float, tolerance: float = 0.1)
     ref = earlier[-1]
     common, i_last, i_ref = np.intersect1d(last.ids, ref.ids, return_indices=True)
     moved = np.abs(last.pos[i_last] - ref.pos[i_ref])
-    return common[moved < tolerance]
+    stayed: np.ndarray = common[moved < tolerance]
+    return stayed

@@ -23,7 +23,7 @@ def neighbour_lag(t: np.ndarray, axis: np.ndarray, max_lag: float = 1.0) -> floa
     corr = np.array(  # a loop over lags (dozens), each a whole-array product
         [
             np.mean(below[max(0, -k) : n - max(0, k)] * above[max(0, k) : n + min(0, k)])
-            for k in lags
+            for k in range(-max_k, max_k + 1)
         ]
     )
     peak = int(np.argmax(corr))
