@@ -15,7 +15,7 @@ from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
 
-from .schema import FRAME_ID, PointFields, time_ns
+from .schema import FRAME_ID, ElementType, PointFields, time_ns
 
 _F = PackedElementField
 NUMPY_TYPES = {
@@ -88,7 +88,9 @@ def decode_point_cloud(message: bytes, encoding: str) -> np.ndarray:
     if encoding == "json":
         doc = json.loads(message)
         stride = int(doc["point_stride"])
-        fields = tuple((f["name"], int(f["offset"]), int(f["type"])) for f in doc["fields"])
+        fields = tuple(
+            (f["name"], int(f["offset"]), ElementType(int(f["type"]))) for f in doc["fields"]
+        )
         data = base64.b64decode(doc["data"])
     else:
         cloud = PointCloud.FromString(message)

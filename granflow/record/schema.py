@@ -28,7 +28,7 @@ time in nanoseconds, its sequence number the step modulo 2**32):
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, TypeAlias
 
 from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
 from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
@@ -52,7 +52,8 @@ CHECKPOINT_MEDIA_TYPE = "application/vnd.granflow.checkpoint+npz"
 FRAME_ID = "world"
 ENCODINGS = ("protobuf", "json")
 
-PointFields = tuple[tuple[str, int, int], ...]  # (name, byte offset, PackedElementField type)
+ElementType: TypeAlias = PackedElementField.NumericType.ValueType  # a packed field's type, an int
+PointFields = tuple[tuple[str, int, ElementType], ...]  # (name, byte offset, type)
 _F64, _U32 = PackedElementField.FLOAT64, PackedElementField.UINT32
 FRAME_FIELDS: PointFields = (
     ("x", 0, _F64),
