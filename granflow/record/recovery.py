@@ -453,7 +453,7 @@ class _Scanner:
 def _metadata(content: bytes) -> Metadata:
     """A metadata record that uses its content exactly; raises ValueError otherwise."""
     stream = ReadDataStream(BytesIO(content))
-    record = Metadata.read(stream)
+    record: Metadata = Metadata.read(stream)  # mcap's read is unannotated
     if stream.count != len(content):
         raise ValueError("metadata fields do not fit the record")
     return record

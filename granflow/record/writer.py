@@ -125,8 +125,12 @@ class RecordWriter:
         self._measurement_schema: int | None = None
         self._file = _DirectFile(self.path)
         try:
+            # mcap's Writer takes any object with write and tell, though it says IO; a RawIOBase
+            # it would buffer, which is what _DirectFile is not
             self._mcap = Writer(
-                self._file, chunk_size=int(chunk_size), compression=CompressionType.ZSTD
+                self._file,  # type: ignore[arg-type]
+                chunk_size=int(chunk_size),
+                compression=CompressionType.ZSTD,
             )
             self._mcap.start(profile="", library=f"granflow {__version__}")
             self._declare_topics()
@@ -151,7 +155,7 @@ class RecordWriter:
 
     def _schema(self, name: str, encoding: str, data: bytes) -> int:
         """Declare a schema (in the chunk that first uses it, and outside the chunks)."""
-        schema_id = self._mcap.register_schema(name, encoding, data)
+        schema_id: int = self._mcap.register_schema(name, encoding, data)  # unannotated in mcap
         self._outside_chunks(Schema(id=schema_id, name=name, encoding=encoding, data=data))
         return schema_id
 

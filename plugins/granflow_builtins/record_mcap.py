@@ -94,7 +94,7 @@ class McapRecorder(Recorder):
         parts = tuple(t for t in (self._frames, self._stats, self._checkpoints) if t is not None)
         self.trigger = None if not parts else parts[0] if len(parts) == 1 else Or(parts)
         self.writer: RecordWriter | None = None
-        self._finalizer: weakref.finalize | None = None
+        self._finalizer: weakref.finalize[[RecordWriter], McapRecorder] | None = None
         self._segments_seen: tuple[tuple[str, int], ...] = ()
         self._last: dict[str, int] = {}  # step of the latest frame / stats / checkpoint
         self._outflow = OutflowRate()  # the same rate the live Rerun recording logs

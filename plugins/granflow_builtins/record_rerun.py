@@ -71,7 +71,7 @@ class RerunRecorder(LiveRecorder):
         self._outflow = OutflowRate()
         self.rec: Any = None
         self._rrd: RrdFile | None = None
-        self._finalizer: weakref.finalize | None = None
+        self._finalizer: weakref.finalize[[Any, RrdFile], RerunRecorder] | None = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
 
