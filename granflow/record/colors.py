@@ -18,14 +18,14 @@ SPEED_PERCENTILES = (5.0, 95.0)
 # Viridis, sampled at five points: dark (slow, loose) to bright (fast, dense).
 _CMAP_AT = np.linspace(0.0, 1.0, 5)
 _CMAP_RGB = np.array(
-    [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], float
+    [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], np.float64
 )
 
 
 # -- colours --------------------------------------------------------------------------------
 def colormap(values: np.ndarray) -> np.ndarray:
     """(N, 3) uint8 colours for ``values`` in [0, 1] (clipped), viridis-like."""
-    v = np.clip(np.nan_to_num(np.asarray(values, float)), 0.0, 1.0)
+    v = np.clip(np.nan_to_num(np.asarray(values, np.float64)), 0.0, 1.0)
     rgb = np.stack([np.interp(v, _CMAP_AT, _CMAP_RGB[:, c]) for c in range(3)], axis=-1)
     return np.rint(rgb).astype(np.uint8)
 

@@ -8,6 +8,7 @@ import itertools
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -102,21 +103,22 @@ def _points_from_chunks(path: Path, entity: str) -> dict[int, np.ndarray]:
         for row_id, step, part in zip(
             row_ids, steps, _split_rows(batch.column(_POSITIONS)), strict=True
         ):
-            if part is not None:
+            if part is not None and row_id is not None:  # (a row id is never null)
                 rows.append((row_id, int(step), part))
     rows.sort(key=lambda row: row[0])  # row ids grow in logging order
     return {step: part for _, step, part in rows}
 
 
-def _split_rows(lists: pa.Array) -> list[np.ndarray | None]:
+def _split_rows(lists: pa.Array[Any]) -> list[np.ndarray | None]:
     """An Arrow list<fixed_size_list<float, 2>> column as one complex array per row (None
     where the row holds no positions)."""
     if len(lists) == 0:
         return []
     valid = ~np.asarray(pc.is_null(lists).to_numpy(zero_copy_only=False), bool)
     lengths = np.asarray(pc.list_value_length(lists).fill_null(0).to_numpy(), np.int64)
-    flat = lists.flatten()  # honours slicing offsets, unlike .values
-    xy = np.asarray(flat.flatten().to_numpy(zero_copy_only=False), np.float64).reshape(-1, 2)
+    flat = pc.list_flatten(lists)  # honours slicing offsets, unlike .values
+    xy = np.asarray(pc.list_flatten(flat).to_numpy(zero_copy_only=False), np.float64)
+    xy = xy.reshape(-1, 2)
     parts = np.split(xy[:, 0] + 1j * xy[:, 1], np.cumsum(lengths)[:-1])
     return [part if ok else None for ok, part in zip(valid, parts, strict=True)]
 
