@@ -78,7 +78,10 @@ def _refusal(where: str, value: Any, exc: ValueError) -> Invalid:
 class Converter:
     """Turns a given value into the declared type, or raises ValueError with the reason."""
 
-    description = "any value"
+    @property
+    def description(self) -> str:
+        """What it accepts, in a few words (a class attribute where it is fixed)."""
+        return "any value"
 
     def __call__(self, value: Any) -> Any:
         return value
@@ -97,7 +100,7 @@ class Real(Converter):
     high_open: bool = False
 
     @property
-    def description(self) -> str:  # type: ignore[override]
+    def description(self) -> str:
         lo, hi = self.low, self.high
         if lo is not None and hi is not None:
             left, right = "(" if self.low_open else "[", ")" if self.high_open else "]"
@@ -133,7 +136,7 @@ class Integer(Converter):
     high: int | None = None
 
     @property
-    def description(self) -> str:  # type: ignore[override]
+    def description(self) -> str:
         if self.low is not None and self.high is not None:
             return f"integer in [{self.low}, {self.high}]"
         if self.high is not None:
@@ -172,7 +175,7 @@ class OneOf(Converter):
     choices: tuple[str, ...]
 
     @property
-    def description(self) -> str:  # type: ignore[override]
+    def description(self) -> str:
         return "one of " + ", ".join(repr(c) for c in self.choices)
 
     def __call__(self, value: Any) -> str:
@@ -212,7 +215,7 @@ class ArrayOf(Converter):
     min_length: int = 0
 
     @property
-    def description(self) -> str:  # type: ignore[override]
+    def description(self) -> str:
         size = f"{self.length} " if self.length is not None else ""
         return f"list of {size}{self.item}"
 
@@ -240,7 +243,7 @@ class TableOf(Converter):
     params: tuple[tuple[str, Param], ...]
 
     @property
-    def description(self) -> str:  # type: ignore[override]
+    def description(self) -> str:
         keys = ", ".join(k if p.default is REQUIRED else f"{k}?" for k, p in self.params)
         return f"table {{{keys}}}"
 
@@ -269,7 +272,7 @@ class Optional(Converter):
     inner: Converter
 
     @property
-    def description(self) -> str:  # type: ignore[override]
+    def description(self) -> str:
         return str(self.inner)
 
     def __call__(self, value: Any) -> Any:
