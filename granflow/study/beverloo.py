@@ -28,7 +28,7 @@ def groups(rows: list[dict[str, Any]], others: list[str]) -> dict[str, list[dict
     return groups
 
 
-def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> list[dict]:
+def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> list[dict[str, Any]]:
     """Per group of the other grid keys: the seed means of the rate per outlet and both
     Beverloo fits (weighted by the seed standard errors), or the reason there is none."""
     fits = []

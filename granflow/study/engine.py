@@ -91,7 +91,7 @@ def _cost(task: dict[str, Any]) -> float:
     return float(task["steps"]) * float(task["scene"].get("particles", {}).get("count", 1))
 
 
-def _gather(client: Any, jobs: list[Job], retries: int, quiet: bool) -> dict[str, dict]:
+def _gather(client: Any, jobs: list[Job], retries: int, quiet: bool) -> dict[str, dict[str, Any]]:
     """Run ``jobs`` (one Dask task each, retried ``retries`` times) and return the files of
     each by job name; a lost task's message as 'lost'."""
     from distributed import as_completed

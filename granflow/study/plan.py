@@ -136,7 +136,7 @@ def plan(spec: Spec, plugins: PluginManager | None = None) -> list[dict[str, Any
         for seed in spec.seeds:
             scene = _resolved(base, fixed + overrides, seed)
             absent = [r for r in recorders if r not in scene.table("observers")]
-            tables = {f"observers.{r}": {} for r in absent}
+            tables: dict[str, dict[str, Any]] = {f"observers.{r}": {} for r in absent}
             recorded = scene.with_overrides(**tables) if tables else scene
             try:
                 check_plugins(recorded, plugins, seen)

@@ -126,7 +126,7 @@ class _Distinct(Converter):
         return f"{self.inner}, each different"
 
     def __call__(self, value: Any) -> list[Any]:
-        items = self.inner(value)
+        items: list[Any] = self.inner(value)
         canon = [_canonical(v) for v in items]
         if len(set(canon)) != len(canon):
             raise ValueError("has a value twice")
@@ -245,7 +245,8 @@ def parse_spec(data: dict[str, Any], default_name: str, base: Path | None) -> Sp
     for key, value in data.items():
         require(key == "sweep", key, value, "unknown table (a spec holds only [sweep])")
     table = data.get("sweep")
-    require(isinstance(table, dict), "sweep", table, "missing table")
+    if not isinstance(table, dict):
+        raise SceneError("sweep", table, "missing table")
     got = convert_table(table, SPEC, "sweep")
     scene = got["scene"]
     if base is not None and scene.endswith(".toml") and not Path(scene).is_absolute():

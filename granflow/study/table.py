@@ -49,14 +49,15 @@ def row(task: dict[str, Any], files: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _column(values: list[Any]) -> pa.Array:
+def _column(values: list[Any]) -> pa.Array[Any]:
     """A column, numbers as float64 where ints and floats mix, text where types mix."""
     present = [v for v in values if v is not None]
     if present and all(isinstance(v, int | float) and not isinstance(v, bool) for v in present):
         if not all(isinstance(v, int) for v in present):
             return pa.array([None if v is None else float(v) for v in values], pa.float64())
     try:
-        return pa.array(values)
+        column: pa.Array[Any] = pa.array(values)  # of the type pyarrow infers
+        return column
     except (pa.ArrowInvalid, pa.ArrowTypeError):
         return pa.array([None if v is None else str(v) for v in values], pa.string())
 
@@ -82,7 +83,7 @@ def aggregate(table: pa.Table, columns: list[str]) -> pa.Table:
     run, a mean from none)."""
     rows = table.to_pylist()
     metrics = _numeric(table, ["seed", *columns])
-    groups: dict[tuple, list[dict[str, Any]]] = {}
+    groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(tuple(json.dumps(r.get(c)) for c in columns), []).append(r)
     out = []
