@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -17,12 +18,15 @@ plt = pyplot()
 
 class RunResult(Protocol):
     """What the figures read of an ensemble (``granflow.paper.runs.RunResult``): its
-    representative run's folder, analysis and arrays, and every run."""
+    representative run's folder, analysis and arrays, every run and the finished ones."""
 
     run_dir: Path
     results: dict[str, Any]
     arrays: dict[str, np.ndarray]
     runs: list[dict[str, Any]]
+
+    @property
+    def ok(self) -> list[dict[str, Any]]: ...
 
     def arrays_of(self, run: dict[str, Any]) -> dict[str, np.ndarray]: ...
 
@@ -30,8 +34,11 @@ class RunResult(Protocol):
 class Reproduction(Protocol):
     """The ensembles and study folders of a reproduce (``granflow.paper.runs``)."""
 
-    ensembles: dict[str, RunResult]
-    studies: dict[str, Path]
+    @property
+    def ensembles(self) -> Mapping[str, RunResult]: ...
+
+    @property
+    def studies(self) -> Mapping[str, Path]: ...
 
 
 COPIES = {  # run label, figure of its analysis -> name in the results folder
@@ -45,7 +52,7 @@ COPIES = {  # run label, figure of its analysis -> name in the results folder
 }
 
 
-def _spectra(runs: dict[str, RunResult], labels: list[str], title: str, path: Path) -> bool:
+def _spectra(runs: Mapping[str, RunResult], labels: list[str], title: str, path: Path) -> bool:
     present = [label for label in labels if label in runs and "spectrum_f" in runs[label].arrays]
     if not present:
         return False
@@ -197,7 +204,7 @@ def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any
         if label in runs and (runs[label].run_dir / name).is_file():
             shutil.copyfile(runs[label].run_dir / name, out_dir / target)
             written.append(out_dir / target)
-    figures = [
+    figures: list[tuple[str, Callable[[Path], bool]]] = [
         (
             "spectra_compare.png",
             lambda p: _spectra(
