@@ -130,7 +130,9 @@ def _types(sim: Exportable, kn_tolerance: float, discs: FrozenDiscs | None) -> L
     types: list[AtomType] = []
     worst = 0.0
 
-    def add(kind: str, diam: np.ndarray, friction: bool, out: np.ndarray, where: np.ndarray):
+    def add(
+        kind: str, diam: np.ndarray, friction: bool, out: np.ndarray, where: np.ndarray
+    ) -> None:
         """Bin ``diam`` (exact when it holds at most 8 sizes) into new types."""
         nonlocal worst
         exact = kn_tolerance == 0 or len(np.unique(diam)) <= 8

@@ -11,20 +11,18 @@ from pathlib import Path
 from typing import Any
 
 from ..analysis.spectrum import PAPER_SLOPE
+from ..ensemble import Estimate, number, seed_list
 from ..io import write_json
 from ..record.jsonable import jsonable
 from .numbers import (
     AGREE_SIGMAS,
-    Estimate,
     agree,
     claim_numbers,
     flowing,
     high_band,
     jammed,
-    number,
     relative_variance,
     seconds,
-    seed_list,
     seeds_text,
 )
 from .runs import JAM_AFTER, Reproduction

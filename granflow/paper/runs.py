@@ -181,7 +181,7 @@ class RunResult:
         """The runs that finished and were analysed."""
         return [r for r in self.runs if r["status"] == "ok" and "analysis" in r]
 
-    def values(self, part: str, key: str, runs: list[dict[str, Any]] | None = None) -> list:
+    def values(self, part: str, key: str, runs: list[dict[str, Any]] | None = None) -> list[Any]:
         """``key`` of each finished run's ``part`` ("summary" or "analysis"), None where
         absent."""
         return [r[part].get(key) for r in (self.ok if runs is None else runs)]

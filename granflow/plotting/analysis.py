@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import textwrap
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from ..analysis.spectrum import PAPER_SLOPE
 from .base import hopper_panel, pyplot
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 plt = pyplot()
 
@@ -27,7 +30,7 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
     a, r = analysis.arrays, analysis.results
     written: list[Path] = []
 
-    def save(fig: plt.Figure, name: str) -> None:
+    def save(fig: Figure, name: str) -> None:
         path = Path(out_dir) / name
         fig.tight_layout()
         if r.get("measurement_warning"):  # on every figure, not only in the JSON

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..extras import require
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 
 def pyplot() -> ModuleType:
@@ -22,7 +25,7 @@ def pyplot() -> ModuleType:
     return plt
 
 
-def draw_discs(ax, pos: np.ndarray, diam: np.ndarray, color: str) -> None:  # noqa: ANN001
+def draw_discs(ax: Axes, pos: np.ndarray, diam: np.ndarray, color: str) -> None:
     """Discs of the given diameters at ``pos`` (complex), drawn to scale on ``ax``."""
     from matplotlib.collections import EllipseCollection
 

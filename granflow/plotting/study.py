@@ -101,7 +101,7 @@ def _law(D: np.ndarray, fit: dict[str, float], entry: dict[str, Any]) -> np.ndar
     return beverloo_law(D, fit["C"], fit["k"], rho, g, beta=fit.get("beta", 1.5))
 
 
-def _beverloo_figure(fits: list[dict], path: Path) -> Path:
+def _beverloo_figure(fits: list[dict[str, Any]], path: Path) -> Path:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 4))
     for k, entry in enumerate(fits):
