@@ -70,10 +70,10 @@ class Outlet(Source):
         if len(fallen):
             simulation.discharge(fallen)
 
-    def checkpoint_state(self) -> dict[str, object]:
+    def checkpoint_state(self) -> dict[str, bool]:
         return {"gate_open": self.gate_open}
 
-    def restore_state(self, saved: dict[str, object]) -> None:
+    def restore_state(self, saved: dict[str, bool]) -> None:
         self.gate_open = bool(saved["gate_open"])
 
 
@@ -146,9 +146,9 @@ class Refill(Source):
             self.pending -= len(pos)
             self.inserted += len(pos)
 
-    def checkpoint_state(self) -> dict[str, object]:
+    def checkpoint_state(self) -> dict[str, int]:
         return {"pending": self.pending, "inserted": self.inserted}
 
-    def restore_state(self, saved: dict[str, object]) -> None:
-        self.pending = int(saved["pending"])  # type: ignore[call-overload]
-        self.inserted = int(saved["inserted"])  # type: ignore[call-overload]
+    def restore_state(self, saved: dict[str, int]) -> None:
+        self.pending = int(saved["pending"])
+        self.inserted = int(saved["inserted"])
