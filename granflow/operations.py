@@ -89,7 +89,11 @@ class Operations:
 
     def next_due(self, step: int) -> int:
         """The first step >= ``step`` at which some trigger fires."""
-        plugins: list[Source | Controller | Observer] = [*self._actors(), *self.observers]
+        plugins: list[Source | Controller | Observer] = [
+            *self.sources,
+            *self.controllers,
+            *self.observers,
+        ]
         due = [
             n
             for item in plugins
