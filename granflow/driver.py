@@ -33,7 +33,8 @@ from .lock import folder_lock
 from .outputs import remove, stale_run_files
 from .plugins import default_manager
 from .record.recorder import Recorder
-from .scene import Scene, apply_override, parse_override, remove_key
+from .scene import Scene
+from .scene_text import apply_override, parse_override, remove_key
 from .simulation import Simulation
 
 SUMMARY = "summary.json"

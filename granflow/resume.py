@@ -9,7 +9,8 @@ from typing import Any
 
 from .params import Param, parameters_of
 from .plugins import KINDS, PluginManager
-from .scene import CORE, Scene
+from .scene import Scene
+from .scene_keys import CORE
 
 READ_ONLY_SECTIONS = ("observers",)
 

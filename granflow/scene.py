@@ -2,7 +2,7 @@
 
 A scene is nested tables: ``[scene]`` (name, seed, dt, steps, units, gravity), ``[hopper]``
 or ``[[walls.segments]]``, ``[walls]`` (model and its parameters), ``[particles]``,
-``[forces.NAME]``, ``[integrator]``, ``[neighbours]``, ``[sources.NAME]``,
+``[forces.NAME]``, ``[integrator]``, ``[neighbours]``, ``[sources.NAME]``, ``[controllers.NAME]``,
 ``[observers.NAME]`` and ``[stability]``. Core fields are checked here; plugin parameters
 are checked by the plugin manager against each plugin's signature. Every error names the
 dotted field and the value.
@@ -11,151 +11,18 @@ dotted field and the value.
 from __future__ import annotations
 
 import math
-import re
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-from .contacts import PRECISIONS
 from .errors import SceneError, require
+from .frozen import Frozen, freeze, thaw_table
 from .inputs import existing_file
-from .params import (
-    ABSENT,
-    Param,
-    array_of,
-    convert_table,
-    integer,
-    non_negative_real,
-    one_of,
-    positive_real,
-    real,
-    real_in,
-    table_of,
-    text,
-)
-from .plugins import KINDS, PLUGIN_SECTIONS
-
-UNITS = {
-    "paper": "lengths in d0, masses in the mass of a d0 particle, time in s (g = 10)",
-    "si": "metres, kilograms, seconds; numbers are taken as given",
-}
-
-_XY = array_of(real, length=2)
-_SEGMENT = table_of(
-    a=Param(_XY, "one end", "length"),
-    b=Param(_XY, "the other end", "length"),
-    side=Param(_XY, "unit normal towards the flow (walls of discs sit behind it)", default=ABSENT),
-    tag=Param(text, "a name for the segment", default=ABSENT),
-)
-UNIT_TOLERANCE = 1e-6  # |side| may differ from 1 by this much
-
-# Every core key, declared once: its type and range, unit, description and default. A table
-# the scene leaves out gets the defaults of the sections marked in FILLED; [hopper] and
-# [particles] are checked where given. Plugin tables are declared by their plugins.
-CORE: dict[str, dict[str, Param]] = {
-    "scene": {
-        "name": Param(
-            text, "the run's name (its default output folder)", default="unnamed", physics=False
-        ),
-        "description": Param(text, "one line for `granflow scenes`", default=ABSENT, physics=False),
-        "seed": Param(integer(low=0), "every random draw goes through this seed", default=0),
-        "dt": Param(positive_real, "time step", "s"),
-        "steps": Param(integer(low=1), "steps to run", physics=False),
-        "units": Param(one_of(*UNITS), "how to read every number (a label)", default="paper"),
-        "gravity": Param(non_negative_real, "magnitude, pointing -y", "length/s^2", default=10.0),
-    },
-    "hopper": {
-        "theta": Param(
-            real_in(0, 180, low_open=True, high_open=True),
-            "full opening angle between the walls",
-            "degrees",
-        ),
-        "outlet": Param(positive_real, "D: the gap between the walls' lower ends", "length"),
-        "height": Param(positive_real, "height of the walls above the outlet", "length"),
-    },
-    "particles": {
-        "count": Param(integer(low=0), "particles placed at random in the hopper", default=0),
-        "diameter": Param(positive_real, "d0, the mean diameter", "length", default=1.0),
-        "width": Param(real_in(0, 0.5), "relative width w of the Gaussian sizes", default=0.0),
-        "mass": Param(positive_real, "mass of a d0 particle", "mass", default=1.0),
-        "mass_law": Param(one_of("sphere", "disc"), "m ~ d^3 or d^2", default="sphere"),
-        "region": Param(array_of(real, length=4), "[x0, x1, y0, y1] to place in", default=ABSENT),
-        "placement": Param(
-            one_of("random", "lattice"),
-            "random (the default) or a dense triangular lattice at rest, lowest rows first",
-            default=ABSENT,
-        ),
-        "squeeze": Param(
-            non_negative_real,
-            "lattice: overlap of adjacent rows at unit depth below the top, growing as "
-            "depth^(2/3) (Hertz under the weight above), so a pile starts compressed",
-            "length^(1/3)",
-            default=ABSENT,
-        ),
-        "positions": Param(array_of(_XY), "explicit [x, y] per particle", "length", ABSENT),
-        "velocities": Param(array_of(_XY), "[vx, vy] per position", "length/s", ABSENT),
-        "diameters": Param(array_of(positive_real), "one per position", "length", ABSENT),
-        "start_overlap": Param(
-            real_in(0, 1),
-            "positions: the largest overlap a pair may start with, a share of its mean "
-            "diameter (default 1e-9: none; a pile started compressed on purpose raises it)",
-            default=ABSENT,
-        ),
-    },
-    "walls": {
-        "model": Param(text, "wall model plugin", default="particle_wall"),
-        "segments": Param(
-            array_of(_SEGMENT), "straight walls: [[walls.segments]] a, b, side, tag", default=ABSENT
-        ),
-    },
-    "integrator": {
-        "name": Param(text, "integrator plugin", default="velocity_verlet"),
-    },
-    "neighbours": {
-        "skin": Param(positive_real, "Verlet skin (default 0.2 d0)", "length", default=ABSENT),
-        "sort_from": Param(
-            integer(low=1),
-            "particles from which each rebuild puts them in Z order (memory order)",
-            default=ABSENT,
-        ),
-    },
-    "numerics": {
-        "dtype": Param(
-            one_of(*PRECISIONS),
-            "precision of the contact geometry, forces and history (positions stay double)",
-            default=ABSENT,
-        ),
-        "threads": Param(
-            integer(low=1),
-            "threads that share the contact work of big groups (1: none; the bits are the same)",
-            default=ABSENT,
-            physics=False,
-        ),
-        "thread_from": Param(
-            integer(low=1),
-            "contacts from which a group is worked in chunks by the threads",
-            default=ABSENT,
-            physics=False,
-        ),
-    },
-    "stability": {
-        "max_overlap": Param(
-            real_in(0, 1, low_open=True),
-            "stop when an overlap passes this share of d",
-            default=0.25,
-        ),
-        "check_every": Param(integer(low=1), "steps between stability checks", default=100),
-        "preflight": Param(
-            one_of("refuse", "warn", "off"), "what the pre-flight does", default="refuse"
-        ),
-    },
-}
-MAX_SKIN = 10.0  # in d0
-FILLED = ("scene", "walls", "integrator", "neighbours", "stability")
-# Tables whose other keys are a plugin's parameters, checked by the plugin.
-OPEN = {k.section for k in KINDS.values() if k.key is not None}
+from .params import ABSENT, convert_table
+from .plugins import PLUGIN_SECTIONS
+from .scene_keys import CORE, FILLED, MAX_SKIN, OPEN, UNIT_TOLERANCE
+from .scene_text import apply_override, parse_override, parse_toml, read_toml_file, remove_key
 
 
 def builtin_scene_names() -> list[str]:
@@ -166,135 +33,6 @@ def builtin_scene_names() -> list[str]:
 
 def _builtin_text(name: str) -> str:
     return (resources.files("granflow") / "scenes" / f"{name}.toml").read_text("utf-8")
-
-
-def read_toml_file(path: Path) -> dict[str, Any]:
-    """A TOML file's tables. TOML is UTF-8 by definition, so the bytes are decoded as UTF-8
-    whatever the locale; bytes that are not are refused with the line they are on."""
-    data = Path(path).read_bytes()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        raise SceneError(
-            f"{path} line {line}",
-            f"byte 0x{data[exc.start]:02x}",
-            "not UTF-8 (a TOML file is UTF-8 text)",
-        ) from None
-    return parse_toml(text, str(path))
-
-
-def parse_toml(text: str, source: str) -> dict[str, Any]:
-    """TOML text to a dict; a syntax error becomes a SceneError naming the line."""
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        lines = text.splitlines() or [""]
-        found = re.search(r"at line (\d+)", str(exc))
-        number = int(found.group(1)) if found else len(lines)
-        line = lines[min(number, len(lines)) - 1].strip()
-        raise SceneError(f"{source} line {number}", line, f"TOML syntax error: {exc}") from None
-
-
-def parse_override(assignment: str) -> tuple[str, Any]:
-    """``"hopper.theta=10"`` -> (``"hopper.theta"``, 10.0); the value is read as TOML and
-    taken as a plain string when it is not valid TOML."""
-    key, sep, raw = assignment.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise SceneError("--set", assignment, "expected KEY=VALUE")
-    try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return key, value
-
-
-def apply_override(data: dict[str, Any], key: str, value: Any) -> None:
-    """Set ``data[a][b][c] = value`` for the dotted key ``a.b.c``, making tables as needed."""
-    parts = key.split(".")
-    node = data
-    for k, part in enumerate(parts[:-1]):
-        child = node.setdefault(part, {})
-        if not isinstance(child, dict):
-            raise SceneError(".".join(parts[: k + 1]), child, "is not a table")
-        node = child
-    node[parts[-1]] = value
-
-
-def remove_key(data: dict[str, Any], key: str) -> None:
-    """Delete the dotted ``key`` (a value or a whole table); it must exist."""
-    *parents, last = key.split(".")
-    node: Any = data
-    for part in parents:
-        node = node.get(part) if isinstance(node, dict) else None
-    if not isinstance(node, dict) or last not in node:
-        raise SceneError("--unset", key, "no such key in the scene")
-    del node[last]
-
-
-class Frozen(dict[str, Any]):
-    """A dict that refuses every change: a validated scene's tables. It compares, iterates,
-    serialises to JSON and pickles (as a plain dict) like any dict."""
-
-    @staticmethod
-    def _refuse() -> NoReturn:
-        raise TypeError("a Scene is read-only: make a changed copy with Scene.with_overrides")
-
-    def __setitem__(self, key: str, value: Any) -> None:
-        self._refuse()
-
-    def __delitem__(self, key: str) -> None:
-        self._refuse()
-
-    # mypy holds a dict subclass's |= to dict's |, which no refusal (nor typeshed's own
-    # dict.__ior__) matches
-    def __ior__(self, other: Any) -> NoReturn:  # type: ignore[misc]
-        self._refuse()
-
-    def clear(self) -> None:
-        self._refuse()
-
-    def pop(self, *args: Any) -> Any:
-        self._refuse()
-
-    def popitem(self) -> tuple[str, Any]:
-        self._refuse()
-
-    def setdefault(self, *args: Any) -> Any:
-        self._refuse()
-
-    def update(self, *args: Any, **kwargs: Any) -> None:
-        self._refuse()
-
-    def __reduce__(self) -> tuple[type, tuple[dict[str, Any]]]:
-        return dict, (thaw_table(self),)
-
-    def __deepcopy__(self, memo: dict[int, Any]) -> dict[str, Any]:
-        return thaw_table(self)
-
-
-def freeze(value: Any) -> Any:
-    """``value`` with every dict made a ``Frozen`` and every list a tuple, all the way down."""
-    if isinstance(value, dict):
-        return Frozen({key: freeze(item) for key, item in value.items()})
-    if isinstance(value, list | tuple):
-        return tuple(freeze(item) for item in value)
-    return value
-
-
-def thaw(value: Any) -> Any:
-    """A plain, changeable deep copy of ``value``: dicts and lists again."""
-    if isinstance(value, dict):
-        return thaw_table(value)
-    if isinstance(value, list | tuple):
-        return [thaw(item) for item in value]
-    return value
-
-
-def thaw_table(table: dict[str, Any]) -> dict[str, Any]:
-    """``thaw`` of a table: a plain dict of plain values."""
-    return {key: thaw(item) for key, item in table.items()}
 
 
 @dataclass(frozen=True, eq=False)

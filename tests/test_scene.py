@@ -6,7 +6,8 @@ import pytest
 
 import granflow
 from granflow.errors import SceneError
-from granflow.scene import apply_override, builtin_scene_names, parse_override
+from granflow.scene import builtin_scene_names
+from granflow.scene_text import apply_override, parse_override
 
 
 def test_builtin_scenes_all_load_and_validate() -> None:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..scene import UNITS
+from ..scene_keys import UNITS
 from .jsonable import dumps
 from .model import Frame, RunInfo, Statistics
 

@@ -12,7 +12,9 @@ from typing import Any
 from .. import __version__
 from ..errors import SceneError
 from ..plugins import KINDS, PluginManager, default_manager
-from ..scene import CORE, Scene, apply_override
+from ..scene import Scene
+from ..scene_keys import CORE
+from ..scene_text import apply_override
 from .spec import Spec
 
 

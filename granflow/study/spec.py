@@ -28,7 +28,7 @@ from ..params import (
     positive_real,
     text,
 )
-from ..scene import parse_toml, read_toml_file
+from ..scene_text import parse_toml, read_toml_file
 
 RESERVED = {"scene.seed": "use sweep.seeds", "scene.steps": "use sweep.steps"}
 
