@@ -4,7 +4,7 @@ and a study's worker all do it.
 ``fresh`` (a scene) or ``resumed`` (a record's newest intact checkpoint) builds a ``Launch``;
 ``prepared`` builds it, holds its output folder (``lock``), looks for an earlier run's files
 there and makes the pre-flight check, keeping what building and the check warned of; the
-``Run`` it yields is started by ``go``, which writes ``summary.json`` atomically::
+``Prepared`` run it yields is started by ``go``, which writes ``summary.json`` atomically::
 
     with prepared(lambda: fresh(scene, folder)) as run:
         for message in run.warnings: ...
@@ -12,7 +12,7 @@ there and makes the pre-flight check, keeping what building and the check warned
 
 What the recorders need from outside the scene reaches them through their declared type
 (``granflow.Recorder``): ``resumed`` tells each which run it continues, and
-``Run.recorders(LiveRecorder)`` finds those that can stream to a viewer.
+``Prepared.recorders(LiveRecorder)`` finds those that can stream to a viewer.
 """
 
 from __future__ import annotations
@@ -139,7 +139,7 @@ def _recorders(sim: Simulation, kind: type[R]) -> list[R]:
 
 
 @dataclass
-class Run:
+class Prepared:
     """A run built and checked whose folder is held: what building and the pre-flight check
     warned of (each message once, in order), and ``go`` to run it."""
 
@@ -180,7 +180,9 @@ class Run:
 
 
 @contextlib.contextmanager
-def prepared(build: Callable[[], Launch], force: bool = False, lock: bool = True) -> Iterator[Run]:
+def prepared(
+    build: Callable[[], Launch], force: bool = False, lock: bool = True
+) -> Iterator[Prepared]:
     """The run ``build`` makes, its folder held (``lock``; False where the caller holds it
     already) while the block runs. An earlier run's files in the folder are refused unless
     ``force`` (then ``go`` removes them); the pre-flight check refuses what it must. Nothing
@@ -194,4 +196,4 @@ def prepared(build: Callable[[], Launch], force: bool = False, lock: bool = True
             stale = stale_run_files(launch.folder, force)
             launch.simulation.check_preflight()
         messages = list(dict.fromkeys(str(w.message) for w in caught))
-        yield Run(launch.simulation, launch.folder, launch.steps, messages, stale)
+        yield Prepared(launch.simulation, launch.folder, launch.steps, messages, stale)

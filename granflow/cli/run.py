@@ -108,7 +108,7 @@ def _launch(args: argparse.Namespace) -> driver.Launch:
     return driver.fresh(scene, out, record=not args.no_record, placing=placing)
 
 
-def _live_viewer(run: driver.Run, mode: str) -> Viewer:
+def _live_viewer(run: driver.Prepared, mode: str) -> Viewer:
     """Start a viewer and point the run's live recorders at it."""
     from ..record import viewer
 
