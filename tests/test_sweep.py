@@ -345,6 +345,9 @@ def test_progress_line_counts_done_failed_and_eta() -> None:
         "sweep: 1/3 runs done, 0 failed,",
         "sweep: 2/3 runs done, 1 failed,",
     ]
+    other = io.StringIO()
+    SweepProgress(2, stream=other, lines=True, what="compare").update()
+    assert other.getvalue().startswith("compare: 1/2 runs done, 0 failed,")  # its command's word
 
 
 def test_the_readme_spec_plans_and_grid_keys_refine_variants() -> None:

@@ -49,10 +49,11 @@ def local_client(workers: int | None = None, retries: int = 2) -> Iterator[Any]:
 
 
 @contextlib.contextmanager
-def _client(
+def connect(
     client: Any, scheduler: str | None, workers: int | None, retries: int
 ) -> Iterator[tuple[Any, bool]]:
-    """The client to use and whether its cluster is one started here."""
+    """The client to use (``client``; else one connected to ``scheduler``; else one on a
+    LocalCluster of ``workers`` started here) and whether its cluster is one started here."""
     if client is not None:
         yield client, False
     elif scheduler is not None:
@@ -172,13 +173,13 @@ def sweep_many(
     ]
     todo.sort(key=lambda job: _cost(job[0]), reverse=True)
     files: dict[str, dict[str, Any]] = {}
-    connect = _client(client, scheduler, workers, retries) if todo else _no_client()
-    with connect as (active, local):  # connected before anything is written
+    ready = connect(client, scheduler, workers, retries) if todo else _no_client()
+    with ready as (active, local):  # connected before anything is written
         for spec, root, tasks in planned:
             root.mkdir(parents=True, exist_ok=True)
             write_json(root / "sweep.json", _description(spec, tasks))
         if todo:
-            _announce(active, quiet, local)
+            announce(active, quiet, local)
             files = _gather(active, todo, retries, quiet)
     tables = []
     for spec, root, tasks in planned:
@@ -193,7 +194,7 @@ def sweep_many(
     return tables
 
 
-def _announce(client: Any, quiet: bool, local: bool) -> None:
+def announce(client: Any, quiet: bool, local: bool) -> None:
     """Say where the dashboard is, when there is one (a local one needs bokeh)."""
     if quiet or (local and importlib.util.find_spec("bokeh") is None):
         return

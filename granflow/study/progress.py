@@ -10,7 +10,8 @@ from typing import IO
 
 class SweepProgress:
     """Redraws ``done / total, failed, ETA`` on ``stream`` after each run, or with
-    ``lines`` writes it as a new line per run (for a log); silent when off."""
+    ``lines`` writes it as a new line per run (for a log), the line starting with ``what``
+    (the command's word); silent when off."""
 
     def __init__(
         self,
@@ -18,8 +19,9 @@ class SweepProgress:
         enabled: bool = True,
         stream: IO[str] | None = None,
         lines: bool = False,
+        what: str = "sweep",
     ) -> None:
-        self.total, self.enabled, self.lines = total, enabled, lines
+        self.total, self.enabled, self.lines, self.what = total, enabled, lines, what
         self.stream = stream or sys.stderr
         self.done = self.failed = 0
         self.t0 = time.perf_counter()
@@ -37,7 +39,7 @@ class SweepProgress:
         elapsed = time.perf_counter() - self.t0
         eta = (self.total - self.done) * elapsed / self.done if self.done else float("nan")
         text = (
-            f"sweep: {self.done}/{self.total} runs done, {self.failed} failed, "
+            f"{self.what}: {self.done}/{self.total} runs done, {self.failed} failed, "
             f"ETA {eta:5.0f} s, {elapsed:5.0f} s elapsed"
         )
         self.stream.write(f"{text}\n" if self.lines else f"\r{text} ")
