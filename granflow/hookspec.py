@@ -2,7 +2,8 @@
 
 Every hook is a *provider*: it takes no argument and returns ``{name: class}`` (or
 ``{name: "module:Class"}``, a reference imported only when a scene first uses the name), or,
-for ``granflow_lammps_mappings``, read by the LAMMPS exporter alone, ``{class: function}``. A
+for ``granflow_lammps_mappings``, read by the LAMMPS exporter alone, ``{class: function}``;
+``granflow_force_models`` and ``granflow_closed_forms`` are read by ``granflow compare``. A
 plugin implements any subset of them with ``@granflow.hookimpl``, and each implementation is
 verified against its spec here when the plugin is registered: one whose name matches no hook
 here (a misspelling, even marked ``optionalhook``), one that takes an argument its spec does
@@ -123,3 +124,23 @@ def granflow_lammps_mappings() -> dict[type, Callable[..., Any]]:
     naming its scene field and class. A class mapped by two plugins with two different
     functions is refused, naming both. Read only by the exporter: import the mapping module in
     the hook's body, so that a run never imports ``granflow.export``."""
+
+
+@hookspec
+def granflow_force_models() -> dict[str, dict[str, Any]]:
+    """Named force models for ``granflow compare MODEL``: ``{name: tables}``, each what a
+    model file holds: a ``forces`` table (``{law: {param: value}}``) and optionally an
+    ``integrator`` and a ``numerics`` table. Read by ``granflow compare`` alone, which
+    checks each model as a scene would be checked when it is named."""
+
+
+@hookspec
+def granflow_closed_forms() -> dict[str, Callable[..., Any]]:
+    """Closed forms of a head-on collision, for ``granflow compare``'s two-disc case:
+    ``{name: function(laws, m_eff, speed) -> ClosedForm | None}``, ``laws`` the model's
+    force laws as built (``ForceLaw`` instances, in the scene's order), ``m_eff`` the pair's
+    reduced mass and ``speed`` the impact speed; a function returns a
+    ``granflow.compare.ClosedForm`` (contact time, restitution, whether energy is kept)
+    where it knows the answer for exactly those laws, else None. The first answer, in
+    registration order, is used. Read only by ``granflow compare``: import what the
+    functions need in the hook's body."""

@@ -91,8 +91,9 @@ def test_a_user_plugin_is_found_through_its_entry_point(
 
 
 HOOKS = (
-    "granflow_controllers, granflow_force_laws, granflow_integrators, granflow_lammps_mappings, "
-    "granflow_observers, granflow_recorders, granflow_sources, granflow_wall_models"
+    "granflow_closed_forms, granflow_controllers, granflow_force_laws, granflow_force_models, "
+    "granflow_integrators, granflow_lammps_mappings, granflow_observers, granflow_recorders, "
+    "granflow_sources, granflow_wall_models"
 )
 
 

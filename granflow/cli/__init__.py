@@ -64,6 +64,14 @@ COMMANDS = {
     ),
     "export": Command("export", "write a scene for another code"),
     "sweep": Command("sweep", "a study: parameter grid x seeds, run on Dask"),
+    "compare": Command(
+        "compare",
+        "force models x integrators x dt x dtype for speed against accuracy, on Dask",
+        "Each MODEL (a named model or a TOML file with a [forces] table) is run on a "
+        "two-disc collision, an elastic gas and a short hopper at every integrator, dt and "
+        "dtype, each timed and measured against the model's own run at the finest dt / 16 "
+        "and its closed form where one is known; the Pareto front of each case is printed.",
+    ),
 }
 
 # Options that take a number: a negative value after them is a value, not an option.

@@ -55,3 +55,17 @@ def granflow_lammps_mappings() -> dict[type, Callable[..., Any]]:
     from .lammps import MAPPINGS  # here: only the exporter calls this hook
 
     return MAPPINGS
+
+
+@hookimpl
+def granflow_force_models() -> dict[str, dict[str, Any]]:
+    from .compare import MODELS  # here: only granflow compare calls this hook
+
+    return MODELS
+
+
+@hookimpl
+def granflow_closed_forms() -> dict[str, Callable[..., Any]]:
+    from .compare import head_on
+
+    return {"builtins": head_on}
