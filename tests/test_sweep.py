@@ -165,7 +165,7 @@ def _toml(data: dict[str, Any]) -> str:
 def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", "--list"]) == 0
     listing = capsys.readouterr().out
-    names = ("fig1_seeds", "beverloo", "friction", "dt_pareto", "waves", "unknowns", "fill")
+    names = ("fig1_seeds", "beverloo", "friction", "waves", "unknowns", "fill")
     for name in (*names, "precision"):
         assert name in listing
     precision = plan(load_spec("precision"))
@@ -175,9 +175,10 @@ def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]
     assert len(waves) == 16 and {t["scene"]["hopper"]["theta"] for t in waves} == {10, 30, 60, 90}
     bev = plan(load_spec("beverloo"))
     assert len(bev) == 48 and {t["cells"]["hopper.outlet"] for t in bev} == set(range(5, 17))
-    pareto = plan(load_spec("dt_pareto"))
-    assert {t["steps"] for t in pareto if t["cells"]["scene.dt"] == 1e-4} == {100000}
-    assert len({t["key"] for t in pareto}) == len(pareto) == 120
+    timed = {"scene": "fig1", "seconds": 10.0, "seeds": [1, 2], "grid": {"scene.dt": [5e-5, 1e-4]}}
+    by_time = plan(load_spec({"sweep": timed}))  # seconds become steps at each dt
+    assert {t["steps"] for t in by_time if t["cells"]["scene.dt"] == 1e-4} == {100000}
+    assert len({t["key"] for t in by_time}) == len(by_time) == 4
 
 
 def test_run_key_is_a_content_hash() -> None:
