@@ -113,6 +113,7 @@ def test_compare_quick_on_the_installed_law(site: Path, tmp_path: Path) -> None:
         assert math.isfinite(r["error"]) and r["error"] >= 0, r
         assert math.isfinite(r["cost"]) and r["cost"] > 0, r
         assert r["closed_form"] is None or math.isnan(r["closed_form"])  # no closed form known
+        assert r["seed"] == (None if r["case"].startswith("collision") else 7)
     for case in CASES:
         members = [r for r in rows if r["case"] == case]
         front = [r for r in members if r["front"]]

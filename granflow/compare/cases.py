@@ -26,6 +26,7 @@ SPEED = 20.0  # head-on impact speed, d0 / s: a fall of 20 d0 under g = 10, as i
 COLLISION_CAP = 0.2  # simulated seconds a collision may last before it counts as stuck
 GAS_SEED = 7  # the gas's random start
 HOPPER = "small_hopper"  # the hopper case's scene (200 particles, seed 7)
+GAS_DISCS = 80
 PROBE_BOX, PROBE_HEIGHT = 1.56, 6.0  # the paper's density box, centred on the axis, d0
 SAMPLE_S = 0.02  # simulated seconds between two samples of the hopper
 
@@ -114,7 +115,7 @@ def _timed(tables: dict[str, Any], dt: float, steps: int) -> float:
 
 
 # -- the elastic gas ------------------------------------------------------------------------
-def gas_scene_data(n: int = 80, side: float = 12.0) -> dict[str, Any]:
+def gas_scene_data(n: int = GAS_DISCS, side: float = 12.0) -> dict[str, Any]:
     """n d0 discs at v_rms = 2 d0/s on a jittered grid in a closed box of line walls, no
     gravity (the gas of tests/test_physics.py)."""
     rng = np.random.default_rng(GAS_SEED)
@@ -226,6 +227,11 @@ def _variance(samples: np.ndarray) -> tuple[float, float]:
         return math.nan, math.nan
     blocks = [float(np.var(b, ddof=1)) for b in np.array_split(samples, 4)]
     return float(np.var(samples, ddof=1)), float(np.std(blocks, ddof=1) / 2.0)
+
+
+def seeds() -> dict[str, int]:
+    """The seed each random case starts from: the gas's, the hopper scene's own."""
+    return {"gas": GAS_SEED, "hopper": Scene.load(HOPPER).seed}
 
 
 CASES: dict[str, Callable[[dict[str, Any], float, dict[str, Any]], Result]] = {

@@ -8,12 +8,11 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from .cases import HOPPER, QUANTITIES, SPEED
+from .cases import GAS_DISCS, HOPPER, QUANTITIES, SPEED, seeds
 from .closed_form import ClosedForm
 from .front import pareto_front
 
 M_EFF = 0.5  # the collision's two unit masses
-SEEDS = {"gas": 7, "hopper": 7}  # the gas's start and the small hopper's scene seed
 ABSOLUTE = {"restitution"}  # errors taken as differences: e may be near zero
 
 
@@ -47,6 +46,7 @@ def rows(
     """One row per task (not the converged runs) and quantity, in the tasks' order, the
     front marked per case."""
     references = {(t["model"], t["case"]): results[t["key"]] for t in tasks if t["reference"]}
+    seed = seeds()
     out = []
     for task in tasks:
         if task["reference"]:
@@ -75,7 +75,7 @@ def rows(
                     "closed_form_error": error(value, exact, quantity),
                     "particle_steps_per_s": 1.0 / result["cost"] if ok else math.nan,
                     "status": result["status"],
-                    "seed": SEEDS.get(task["case"]),
+                    "seed": seed.get(task["case"]),
                     "warnings": result.get("warnings", ""),
                 }
             )
@@ -90,11 +90,12 @@ def rows(
 
 def describe(size: Mapping[str, Any], reference_dt: float) -> dict[str, str]:
     """What each case is, in words, for the report."""
+    seed = seeds()
     return {
         "collision": f"two unit discs head-on at {SPEED:g} d0/s, no gravity",
-        "gas": f"80 discs at v_rms = 2 d0/s in a 12 d0 box of line walls, "
-        f"{size['gas_seconds']:g} s, seed {SEEDS['gas']}",
-        "hopper": f"{HOPPER} (200 particles, seed {SEEDS['hopper']}) from its random start, "
+        "gas": f"{GAS_DISCS} discs at v_rms = 2 d0/s in a 12 d0 box of line walls, "
+        f"{size['gas_seconds']:g} s, seed {seed['gas']}",
+        "hopper": f"{HOPPER} (200 particles, seed {seed['hopper']}) from its random start, "
         f"{size['hopper_seconds']:g} s, measured after {size['hopper_from']:g} s",
         "reference": f"the model's own run at dt = {reference_dt:g}",
     }
