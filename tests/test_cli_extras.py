@@ -21,7 +21,7 @@ def _one_error_line(capsys: pytest.CaptureFixture[str], *fragments: str) -> str:
 
 
 @pytest.mark.parametrize("module", ["dask", "distributed", "pyarrow"])
-@pytest.mark.parametrize("command", ["sweep", "reproduce"])
+@pytest.mark.parametrize("command", ["sweep", "reproduce", "compare"])
 def test_without_the_sweep_extra_sweep_and_reproduce_name_it(
     tmp_path: Path,
     monkeypatch: pytest.MonkeyPatch,
@@ -34,6 +34,8 @@ def test_without_the_sweep_extra_sweep_and_reproduce_name_it(
     out = tmp_path / "out"
     if command == "sweep":
         args = ["sweep", str(spec), "--out", str(out)]
+    elif command == "compare":
+        args = ["compare", "paper", "--quick", "--out", str(out)]
     else:
         args = ["reproduce", "--quick", "--only", "fig1", "--runs", str(out)]
     monkeypatch.setitem(sys.modules, module, None)  # `import module` raises ImportError

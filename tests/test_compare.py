@@ -4,16 +4,19 @@ and the grid, and its refusals (one line, exit 2, nothing written)."""
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 
 from granflow.cli import main
 from granflow.compare import ClosedForm, pareto_front, resolve
-from granflow.compare.cases import collision
+from granflow.compare.cases import QUANTITIES, collision
 from granflow.compare.closed_form import closed_form
 from granflow.compare.plan import REFINE
-from granflow.compare.results import closed_value, error
+from granflow.compare.report import front_table, write_outputs
+from granflow.compare.results import closed_value, error, rows
 from granflow.compare.run import plan
 from granflow.errors import SceneError
 from granflow.plugins import default_manager
@@ -185,3 +188,55 @@ def test_a_model_file_without_forces_is_refused_by_the_command(
     err = capsys.readouterr().err
     assert "forces" in err and err.count("\n") == 1
     assert not (tmp_path / "out").exists()
+
+
+def fake_results(tasks: list[dict]) -> dict[str, dict]:
+    """Results whose every quantity is 1 + 10 dt (a first-order error), costs 1 / dt µs."""
+    out = {}
+    for task in tasks:
+        quantities = QUANTITIES[task["case"]]
+        values = {q: 1.0 + 10.0 * task["dt"] for q in quantities}
+        noise = {q: 1e-3 for q in quantities if task["case"] == "hopper"}
+        cost = 1e-6 / task["dt"] * (2.0 if task["dtype"] == "float64" else 1.0)
+        out[task["key"]] = {"values": values, "noise": noise, "cost": cost, "status": "ok"}
+    return out
+
+
+def test_rows_errors_and_fronts_of_known_results() -> None:
+    comparison = plan(["hooke"], ["velocity_verlet"], [1e-4, 2e-4], ["float64", "float32"])
+    tasks = comparison.tasks()
+    forms = {"hooke": ClosedForm(1.0, 1.0, conserves_energy=True)}
+    table = rows(tasks, fake_results(tasks), forms)
+    assert len(table) == 2 * 2 * 5  # dts x dtypes x quantities
+    reference = 1.0 + 10.0 * comparison.reference_dt
+    for r in table:
+        expected = 1.0 + 10.0 * r["dt"]
+        if r["case"] == "collision.restitution":
+            assert r["error"] == pytest.approx(expected - reference)
+        else:
+            assert r["error"] == pytest.approx(expected / reference - 1.0)
+        if r["case"] in ("hopper.discharge_rate", "hopper.probe_variance"):
+            assert math.isnan(r["closed_form_error"]) and r["noise"] == 1e-3
+        else:
+            assert r["closed_form_error"] == pytest.approx(abs(expected - 1.0))
+        # float32 costs half: at each dt it beats float64, which is never on the front
+        assert r["front"] == (r["dtype"] == "float32")
+
+
+def test_the_outputs_without_matplotlib_leave_no_stale_figure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    comparison = plan(["hooke"], ["velocity_verlet"], [1e-4])
+    tasks = comparison.tasks()
+    table = rows(tasks, fake_results(tasks), {"hooke": None})
+    (tmp_path / "pareto.png").write_bytes(b"an earlier comparison's figure")
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    written = write_outputs(tmp_path, table, comparison, "granflow compare hooke")
+    assert not (tmp_path / "pareto.png").exists()
+    assert "pareto.png left out" in capsys.readouterr().err
+    names = {p.name for p in written}
+    assert names == {"compare.parquet", "compare.csv", "compare.json", "pareto.md"}
+    assert pq.read_table(tmp_path / "compare.parquet").num_rows == len(table) == 5
+    text = (tmp_path / "pareto.md").read_text()
+    assert "Written by `granflow compare hooke`" in text
+    assert len([line for line in front_table(table) if line.startswith("| collision")]) == 2
