@@ -255,7 +255,7 @@ def test_any_study_file_is_answered_in_one_line(
         raise _WouldRun
 
     with tempfile.TemporaryDirectory() as root, pytest.MonkeyPatch.context() as patch:
-        patch.setattr(granflow.study.engine, "_client", refuse_to_connect)
+        patch.setattr(granflow.study.engine, "connect", refuse_to_connect)
         path, out = Path(root) / "study.toml", Path(root) / "sweep"
         path.write_bytes(damaged(toml_text(mutated(BASE_SPEC, changes)), damage))
         try:
