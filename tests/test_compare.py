@@ -167,6 +167,9 @@ def test_the_grid_and_its_converged_runs() -> None:
         (["paper", "--integrators", "leapfrog"], "leapfrog"),
         (["paper", "--workers", "0"], "--workers = 0"),
         (["paper", "paper"], "MODEL = 'paper': given twice"),
+        # several dts are read as such (the dtype is what is refused), a negative one too
+        (["paper", "--dt", "1e-4", "2e-4", "--dtype", "float16"], "--dtype = 'float16'"),
+        (["paper", "--dt", "1e-4", "-2e-4"], "--dt = -0.0002: must be finite and > 0"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_nothing_written(
