@@ -32,11 +32,13 @@ class CommandModule(Protocol):
 
 @dataclass(frozen=True)
 class Command:
-    """A command: the module that adds its options and handles it, and its help."""
+    """A command: the module that adds its options and handles it, and its help;
+    ``number_lists``: its options that take several numbers (``--dt 1e-4 2e-4``)."""
 
     module: str
     help: str
     description: str | None = None
+    number_lists: frozenset[str] = frozenset()
 
     def load(self) -> CommandModule:
         """The command's module (imported now, on first use)."""
@@ -71,6 +73,7 @@ COMMANDS = {
         "two-disc collision, an elastic gas and a short hopper at every integrator, dt and "
         "dtype, each timed and measured against the model's own run at the finest dt / 16 "
         "and its closed form where one is known; the Pareto front of each case is printed.",
+        number_lists=frozenset({"--dt"}),
     ),
 }
 
@@ -91,20 +94,34 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(f"{self.prog}: {message}")
 
 
-def _join_negative_numbers(argv: list[str]) -> list[str]:
-    """``--dt -1e-4`` -> ``--dt=-1e-4``: argparse would take ``-1e-4`` for an option."""
+def _join_negative_numbers(argv: list[str], lists: frozenset[str] = frozenset()) -> list[str]:
+    """``--dt -1e-4`` -> ``--dt=-1e-4``: argparse would take ``-1e-4`` for an option. An
+    option of ``lists`` takes every number that follows: ``--dt 1e-4 -2e-4`` ->
+    ``--dt=1e-4 --dt=-2e-4`` (the option appends)."""
     out: list[str] = []
-    tokens = iter(argv)
-    for token in tokens:
-        if token in _NUMERIC_OPTIONS:
-            value = next(tokens, None)
-            if value is None:
-                out.append(token)
-                break
-            out.append(f"{token}={value}")
-        else:
+    k = 0
+    while k < len(argv):
+        token = argv[k]
+        k += 1
+        if token not in _NUMERIC_OPTIONS:
             out.append(token)
+        elif k == len(argv):
+            out.append(token)
+        else:
+            out.append(f"{token}={argv[k]}")
+            k += 1
+            while token in lists and k < len(argv) and _is_number(argv[k]):
+                out.append(f"{token}={argv[k]}")
+                k += 1
     return out
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _parser(chosen: str | None) -> argparse.ArgumentParser:
@@ -121,8 +138,9 @@ def _parser(chosen: str | None) -> argparse.ArgumentParser:
 
 def _handle(argv: list[str]) -> int:
     """Parse ``argv`` and hand it to its command."""
-    argv = _join_negative_numbers(argv)
     chosen = next((token for token in argv if not token.startswith("-")), None)
+    lists = COMMANDS[chosen].number_lists if chosen in COMMANDS else frozenset()
+    argv = _join_negative_numbers(argv, lists)
     args = _parser(chosen).parse_args(argv)
     for option in ("out", "runs"):  # outputs: an empty path is refused, not taken for .
         if isinstance(getattr(args, option, None), str):

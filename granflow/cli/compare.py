@@ -20,7 +20,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="a named model (paper, hooke, ...) or a TOML file",
     )
     parser.add_argument("--integrators", nargs="+", metavar="NAME", help="integrators to compare")
-    parser.add_argument("--dt", nargs="+", type=str, metavar="DT", help="time steps to compare")
+    parser.add_argument(
+        "--dt", nargs="+", action="extend", type=str, metavar="DT", help="time steps to compare"
+    )
     parser.add_argument("--dtype", nargs="+", metavar="DTYPE", help="float64 and/or float32")
     parser.add_argument("--workers", type=int, help="local worker processes (default: cores)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
