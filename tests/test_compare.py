@@ -170,6 +170,8 @@ def test_the_grid_and_its_converged_runs() -> None:
         # several dts are read as such (the dtype is what is refused), a negative one too
         (["paper", "--dt", "1e-4", "2e-4", "--dtype", "float16"], "--dtype = 'float16'"),
         (["paper", "--dt", "1e-4", "-2e-4"], "--dt = -0.0002: must be finite and > 0"),
+        (["paper", "--dtype", "float32", "float32"], "--dtype = ['float32', 'float32']: given"),
+        (["paper", "--integrators", "gear5", "gear5"], "--integrators = ['gear5', 'gear5']"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_nothing_written(
