@@ -48,8 +48,13 @@ class Comparison:
         for dt in self.dts:
             if not (math.isfinite(dt) and dt > 0):
                 raise SceneError("--dt", dt, "must be finite and > 0")
-        if len(set(self.dts)) < len(self.dts):
-            raise SceneError("--dt", self.dts, "a dt is given twice")
+        for option, values in (
+            ("--dt", self.dts),
+            ("--integrators", self.integrators),
+            ("--dtype", self.dtypes),
+        ):
+            if len(set(values)) < len(values):
+                raise SceneError(option, values, "given twice: each runs once")
         for dtype in self.dtypes:
             if dtype not in DTYPES:
                 raise SceneError("--dtype", dtype, f"must be one of {', '.join(DTYPES)}")
