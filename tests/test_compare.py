@@ -127,6 +127,7 @@ def test_named_models_and_model_files(tmp_path: Path) -> None:
         ("[forces.hertz]\nY = -1.0\n", "mine: forces.hertz.Y", "> 0"),
         ("[forces.nope]\nx = 1.0\n", "mine: forces.nope", "unknown"),
         ("[forces]\nhertz = 3\n", ": forces.hertz", "table of parameters"),
+        ('[forces.hooke]\nk = 1.0\n[numerics]\ndtype = "float32"\n', ": numerics.dtype", "--dtype"),
     ],
 )
 def test_a_bad_model_file_is_refused_by_its_field(
