@@ -133,4 +133,7 @@ def _from_tables(name: str, tables: dict[str, Any], source: str) -> Model:
     numerics = tables.get("numerics", {})
     if not isinstance(numerics, dict):
         raise SceneError(f"{source}: numerics", numerics, "must be a table")
+    if "dtype" in numerics:
+        reason = "the precision is --dtype's (each given dtype is compared)"
+        raise SceneError(f"{source}: numerics.dtype", numerics["dtype"], reason)
     return Model(name, copy.deepcopy(forces), copy.deepcopy(integrator), dict(numerics), source)
