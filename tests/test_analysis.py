@@ -121,6 +121,32 @@ def test_probe_density_counts_known_occupancy() -> None:
     np.testing.assert_array_equal(real.probe(), series.probe())  # (N, 2) input works too
 
 
+@pytest.mark.parametrize(
+    "grid",
+    [BoxGrid.axis(0.42, 60.0), BoxGrid.covering(-5.0, 5.0, 0.0, 9.0), BoxGrid.probe()],
+    ids=["axis", "covering", "probe"],
+)
+def test_counts_of_frames_equal_the_counts_of_each_frame(grid: BoxGrid) -> None:
+    """The one-pass binning of many frames gives, frame by frame, what ``counts`` gives:
+    random centres around and inside the boxes, some exactly on box edges, empty (NaN)
+    slots and parked particles far away."""
+    rng = np.random.default_rng(7)
+    lo, hi = grid.bounds()
+    frames = rng.uniform(lo.real - 2, hi.real + 2, (64, 300)) + 1j * rng.uniform(
+        lo.imag - 2, hi.imag + 2, (64, 300)
+    )
+    edges = grid.x0 + grid.box * rng.integers(-1, grid.nx + 2, (64, 20))
+    frames[:, :20] = edges + 1j * (grid.y0 + grid.box * rng.integers(-1, grid.ny + 2, (64, 20)))
+    frames[:, 20:30] = np.nan
+    frames[:, 30:40] = 3.0 * rng.integers(0, 1500, (64, 10)) - 1e9j
+    batched = grid.counts_of_frames(frames)
+    assert batched.shape == (64, *grid.shape)
+    for frame, counts in zip(frames, batched, strict=True):
+        np.testing.assert_array_equal(counts, grid.counts(frame))
+    assert batched.sum() > 0
+    assert grid.counts_of_frames(frames[:0]).shape == (0, *grid.shape)
+
+
 def test_axis_space_time_puts_each_particle_in_its_row() -> None:
     rows = BoxGrid.axis(0.0, 10 * BOX).y_centres
     assert len(rows) == 10

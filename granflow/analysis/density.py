@@ -138,6 +138,24 @@ class BoxGrid:
             (n_frames, *self.shape)
         )
 
+    def counts_of_frames(self, frames: np.ndarray) -> np.ndarray:
+        """Centres per box of each row of ``frames`` (complex, (n_frames, m)): (n_frames, ny,
+        nx), what ``counts`` gives row by row, in one pass over them all."""
+        p = np.asarray(frames)
+        k, size = len(p), self.nx * self.ny
+        fx = np.floor((p.real - self.x0) / self.box)
+        fy = np.floor((p.imag - self.y0) / self.box)
+        ok = (fx >= 0) & (fx < self.nx) & (fy >= 0) & (fy < self.ny)  # NaN compares False
+        rows, cols = np.nonzero(ok)
+        flat = rows * size + fy[rows, cols].astype(np.intp) * self.nx
+        flat += fx[rows, cols].astype(np.intp)
+        return np.bincount(flat, minlength=k * size).reshape((k, *self.shape))
+
+    def bounds(self) -> tuple[complex, complex]:
+        """The lower-left and upper-right corners of the boxes together."""
+        lo = complex(self.x0, self.y0)
+        return lo, lo + complex(self.nx * self.box, self.ny * self.box)
+
     def __call__(self, positions: np.ndarray, diameters: np.ndarray | None = None) -> np.ndarray:
         """The box counts of one frame (diameters are not used: the paper counts centres)."""
         return self.counts(positions)
@@ -251,8 +269,8 @@ class WindowMean:
             self._total = np.zeros(shape)
         return self._buf
 
-    def _due(self, index: np.ndarray | int) -> np.ndarray | bool:
-        """Whether a window ends at frame ``index``."""
+    def ends_window(self, index: np.ndarray | int) -> np.ndarray | bool:
+        """Whether a window ends at frame ``index`` (counted from 0)."""
         k = np.asarray(index) + 1 - self.n_avg
         due: np.ndarray | bool = (k >= 0) & (k % self.stride == 0)
         return due
@@ -268,7 +286,7 @@ class WindowMean:
             self._total = buf.sum(axis=0)  # keeps a float running sum from drifting
         index = self.n_seen
         self.n_seen += 1
-        if not self._due(index):
+        if not self.ends_window(index):
             return None
         mean = self._total / self.n_avg
         self._means.append(mean)
@@ -288,7 +306,7 @@ class WindowMean:
         chain = np.concatenate((history, v))
         cums = np.concatenate((np.zeros((1, *v.shape[1:])), np.cumsum(chain, axis=0)))
         new = np.arange(self.n_seen, self.n_seen + n)
-        ends = new[self._due(new)]
+        ends = new[self.ends_window(new)]
         pos = ends - g0 + 1
         means: np.ndarray = (cums[pos] - cums[pos - self.n_avg]) / self.n_avg
         m = min(len(chain), self.n_avg)
