@@ -126,25 +126,64 @@ def test_probe_density_counts_known_occupancy() -> None:
     [BoxGrid.axis(0.42, 60.0), BoxGrid.covering(-5.0, 5.0, 0.0, 9.0), BoxGrid.probe()],
     ids=["axis", "covering", "probe"],
 )
-def test_counts_of_frames_equal_the_counts_of_each_frame(grid: BoxGrid) -> None:
-    """The one-pass binning of many frames gives, frame by frame, what ``counts`` gives:
-    random centres around and inside the boxes, some exactly on box edges, empty (NaN)
-    slots and parked particles far away."""
+def test_counting_the_particles_near_the_boxes_in_one_pass_counts_every_frame(
+    grid: BoxGrid,
+) -> None:
+    """What the density observer does, counting in one labelled pass only the particles
+    whose earlier place lay near the boxes (a different set every few frames), gives frame
+    by frame what counting every particle gives: random centres that moved less than the
+    margin, some exactly on box edges, empty (NaN) slots and parked particles far away."""
     rng = np.random.default_rng(7)
     lo, hi = grid.bounds()
-    frames = rng.uniform(lo.real - 2, hi.real + 2, (64, 300)) + 1j * rng.uniform(
-        lo.imag - 2, hi.imag + 2, (64, 300)
-    )
-    edges = grid.x0 + grid.box * rng.integers(-1, grid.nx + 2, (64, 20))
-    frames[:, :20] = edges + 1j * (grid.y0 + grid.box * rng.integers(-1, grid.ny + 2, (64, 20)))
-    frames[:, 20:30] = np.nan
-    frames[:, 30:40] = 3.0 * rng.integers(0, 1500, (64, 10)) - 1e9j
-    batched = grid.counts_of_frames(frames)
+    n, margin = 400, 0.2
+    flat, labels, frames = [], [], []
+    for k in range(64):
+        if k % 8 == 0:  # the places the particles are measured from, and those near the boxes
+            ref = rng.uniform(lo.real - 3, hi.real + 3, n) + 1j * rng.uniform(
+                lo.imag - 3, hi.imag + 3, n
+            )
+            near = np.flatnonzero(
+                (ref.real >= lo.real - margin)
+                & (ref.real <= hi.real + margin)
+                & (ref.imag >= lo.imag - margin)
+                & (ref.imag <= hi.imag + margin)
+            )
+        step = rng.uniform(0, 0.5 * margin, n) * np.exp(2j * np.pi * rng.uniform(size=n))
+        frame = ref + step
+        on_edges = grid.x0 + grid.box * rng.integers(0, grid.nx + 1, 10)
+        frame[near[:10]] = on_edges[: len(near[:10])] + 1j * (
+            grid.y0 + grid.box * rng.integers(0, grid.ny + 1, len(near[:10]))
+        )
+        frame[near[10:15]] = np.nan
+        frame[near[15:20]] = 3.0 * rng.integers(0, 1500, len(near[15:20])) - 1e9j
+        frames.append(frame)
+        flat.append(frame[near])
+        labels.append(np.full(len(near), k))
+    batched = grid.counts(np.concatenate(flat), np.concatenate(labels), len(frames))
     assert batched.shape == (64, *grid.shape)
     for frame, counts in zip(frames, batched, strict=True):
-        np.testing.assert_array_equal(counts, grid.counts(frame))
-    assert batched.sum() > 0
-    assert grid.counts_of_frames(frames[:0]).shape == (0, *grid.shape)
+        np.testing.assert_array_equal(counts, every_particle_counts(grid, frame))
+        np.testing.assert_array_equal(grid.counts(frame), counts)
+    assert batched.sum() > 64
+
+
+def every_particle_counts(grid: BoxGrid, p: np.ndarray) -> np.ndarray:
+    """The box counts of one frame as they were first written: the centres in a box
+    selected, then binned."""
+    fx = np.floor((p.real - grid.x0) / grid.box)
+    fy = np.floor((p.imag - grid.y0) / grid.box)
+    ok = (fx >= 0) & (fx < grid.nx) & (fy >= 0) & (fy < grid.ny)
+    flat = fy[ok].astype(np.intp) * grid.nx + fx[ok].astype(np.intp)
+    return np.bincount(flat, minlength=grid.nx * grid.ny).reshape(grid.shape)
+
+
+@pytest.mark.parametrize(("n_avg", "stride"), [(1, 1), (5, 1), (10, 10), (10, 3), (7, 9)])
+def test_until_window_end_counts_the_frames_to_the_next_window(n_avg: int, stride: int) -> None:
+    window = WindowMean(n_avg, stride)
+    for _ in range(40):
+        ahead = window.until_window_end()
+        means = [window.add(np.ones(1)) for _ in range(ahead)]
+        assert all(m is None for m in means[:-1]) and means[-1] is not None
 
 
 def test_axis_space_time_puts_each_particle_in_its_row() -> None:

@@ -122,34 +122,32 @@ class BoxGrid:
         With ``frame`` (one frame index per position) many frames are counted in one pass.
         """
         p = as_complex(positions)
-        fx = np.floor((p.real - self.x0) / self.box)
-        fy = np.floor((p.imag - self.y0) / self.box)
-        ok = (fx >= 0) & (fx < self.nx) & (fy >= 0) & (fy < self.ny)  # NaN compares False
-        flat = fy[ok].astype(np.intp) * self.nx + fx[ok].astype(np.intp)
+        fx = np.subtract(p.real, self.x0)
+        fx /= self.box
+        np.floor(fx, out=fx)
+        fy = np.subtract(p.imag, self.y0)
+        fy /= self.box
+        np.floor(fy, out=fy)
+        ok = fx >= 0  # NaN compares False
+        ok &= fx < self.nx
+        ok &= fy >= 0
+        ok &= fy < self.ny
+        fy *= self.nx
+        fy += fx  # the box's flat index, exact where ok
         size = self.nx * self.ny
-        if frame is None:
-            return np.bincount(flat, minlength=size).reshape(self.shape)
-        if n_frames is None:
-            raise ValueError("counts over labelled frames needs n_frames")
-        f = np.asarray(frame, np.intp).ravel()[ok]
-        if f.size and (f.min() < 0 or f.max() >= n_frames):
-            raise ValueError("frame labels must lie in [0, n_frames)")
-        return np.bincount(f * size + flat, minlength=n_frames * size).reshape(
-            (n_frames, *self.shape)
-        )
-
-    def counts_of_frames(self, frames: np.ndarray) -> np.ndarray:
-        """Centres per box of each row of ``frames`` (complex, (n_frames, m)): (n_frames, ny,
-        nx), what ``counts`` gives row by row, in one pass over them all."""
-        p = np.asarray(frames)
-        k, size = len(p), self.nx * self.ny
-        fx = np.floor((p.real - self.x0) / self.box)
-        fy = np.floor((p.imag - self.y0) / self.box)
-        ok = (fx >= 0) & (fx < self.nx) & (fy >= 0) & (fy < self.ny)  # NaN compares False
-        rows, cols = np.nonzero(ok)
-        flat = rows * size + fy[rows, cols].astype(np.intp) * self.nx
-        flat += fx[rows, cols].astype(np.intp)
-        return np.bincount(flat, minlength=k * size).reshape((k, *self.shape))
+        frames = 1
+        if frame is not None:
+            if n_frames is None:
+                raise ValueError("counts over labelled frames needs n_frames")
+            f = np.asarray(frame, np.intp).ravel()
+            if f.size and (f.min() < 0 or f.max() >= n_frames):
+                raise ValueError("frame labels must lie in [0, n_frames)")
+            fy += f * size
+            frames = n_frames
+        # the centres in no box go to one bin past the end, with no selection to make
+        flat = np.where(ok, fy, frames * size).astype(np.intp)
+        counts = np.bincount(flat, minlength=frames * size + 1)[:-1]
+        return counts.reshape(self.shape if frame is None else (frames, *self.shape))
 
     def bounds(self) -> tuple[complex, complex]:
         """The lower-left and upper-right corners of the boxes together."""
@@ -269,11 +267,17 @@ class WindowMean:
             self._total = np.zeros(shape)
         return self._buf
 
-    def ends_window(self, index: np.ndarray | int) -> np.ndarray | bool:
-        """Whether a window ends at frame ``index`` (counted from 0)."""
+    def _due(self, index: np.ndarray | int) -> np.ndarray | bool:
+        """Whether a window ends at frame ``index``."""
         k = np.asarray(index) + 1 - self.n_avg
         due: np.ndarray | bool = (k >= 0) & (k % self.stride == 0)
         return due
+
+    def until_window_end(self) -> int:
+        """How many more frames until a window ends (1: the next frame ends one)."""
+        first = self.n_avg - 1  # the frame index the first window ends at
+        later = -(-max(self.n_seen - first, 0) // self.stride)  # windows ended before n_seen
+        return first + later * self.stride - self.n_seen + 1
 
     def add(self, value: np.ndarray) -> np.ndarray | None:
         """Add the next frame's field; returns the window mean if a window ends here."""
@@ -286,7 +290,7 @@ class WindowMean:
             self._total = buf.sum(axis=0)  # keeps a float running sum from drifting
         index = self.n_seen
         self.n_seen += 1
-        if not self.ends_window(index):
+        if not self._due(index):
             return None
         mean = self._total / self.n_avg
         self._means.append(mean)
@@ -306,7 +310,7 @@ class WindowMean:
         chain = np.concatenate((history, v))
         cums = np.concatenate((np.zeros((1, *v.shape[1:])), np.cumsum(chain, axis=0)))
         new = np.arange(self.n_seen, self.n_seen + n)
-        ends = new[self.ends_window(new)]
+        ends = new[self._due(new)]
         pos = ends - g0 + 1
         means: np.ndarray = (cums[pos] - cums[pos - self.n_avg]) / self.n_avg
         m = min(len(chain), self.n_avg)
