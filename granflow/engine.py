@@ -125,6 +125,23 @@ class Engine:
         s.vel[index] = 0.0
         self.neighbours.parked(s, index)
 
+    # -- where particles can be -------------------------------------------------------------
+    def particles_near(self, lo: complex, hi: complex) -> np.ndarray:
+        """Indices of the particles that can lie in the rectangle from ``lo`` to ``hi``
+        (corners) at the end of any step until ``lists_key`` changes: those whose place at
+        the last rebuild lies within a skin of it (twice what the rebuild check allows), and
+        those inserted since; every particle where the integrator moves them after that
+        check."""
+        if self.integrator.moves_after_forces:
+            return np.arange(self.state.n)
+        return self.neighbours.near(self.state, lo, hi, self.neighbours.skin)
+
+    @property
+    def lists_key(self) -> tuple[int, int]:
+        """Changes whenever ``particles_near`` may answer differently: at a rebuild (which
+        may also compact and reorder the particles) and at an insertion."""
+        return self.neighbours.rebuilds, self.state.n
+
     # -- the step --------------------------------------------------------------------------------
     def prime(self) -> None:
         """The lists and forces of a run's first step (a restored engine has its own)."""

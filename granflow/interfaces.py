@@ -108,11 +108,15 @@ class Integrator(ABC):
     half-step velocity for velocity Verlet); ``after_forces`` finishes the step from
     ``state.acc``. ``stability_limit`` is the largest omega * dt the scheme tolerates on
     an undamped oscillator, ``damping_limit`` the largest rate * dt on a particle damped at
-    ``rate`` (a velocity-proportional force).
+    ``rate`` (a velocity-proportional force). ``moves_after_forces`` says whether
+    ``after_forces`` changes positions: where it does not, a step ends with the positions
+    the neighbour list checked, which bounds how far a particle is from its place at the
+    last rebuild (``Engine.particles_near``).
     """
 
     stability_limit: ClassVar[float] = 2.0
     damping_limit: ClassVar[float] = 2.0
+    moves_after_forces: ClassVar[bool] = True
 
     def bind(self, state: ParticleState, dt: float) -> None:
         """Allocate any extra per-particle columns (``state.add_column``)."""

@@ -63,6 +63,17 @@ class NeighbourList:
         self.stale = False
         self.rebuilds += 1
 
+    def near(self, state: ParticleState, lo: complex, hi: complex, reach: float) -> np.ndarray:
+        """Indices of the particles whose position at the last rebuild lies within ``reach``
+        of the rectangle from ``lo`` to ``hi`` (corners), and of those inserted since."""
+        offset = self.reference - 0.5 * (lo + hi)
+        half = 0.5 * (hi - lo)
+        inside = np.abs(offset.real) <= half.real + reach
+        inside &= np.abs(offset.imag) <= half.imag + reach
+        near = np.flatnonzero(inside)
+        added = len(self.reference) < state.n
+        return np.concatenate((near, np.arange(len(self.reference), state.n))) if added else near
+
     def parked(self, state: ParticleState, index: np.ndarray) -> None:
         """The particles at ``index`` were moved out of reach on purpose (discharged): they
         count as not having moved, so that parking them forces no rebuild."""

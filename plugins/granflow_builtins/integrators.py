@@ -14,6 +14,7 @@ class VelocityVerlet(Integrator):
     stable for omega dt < 2."""
 
     stability_limit = 2.0
+    moves_after_forces = False
 
     def before_forces(self, state: ParticleState, dt: float) -> None:
         work = state.scratch("integrator")
