@@ -5,7 +5,9 @@ the steps its trigger names, at every event and at the run's start and end.
 At a step they are called in a fixed order: the sources, then the controllers, then the
 observers, each kind in the scene's order (observers handed to the simulation in Python
 come after the scene's). While an observer's hook runs, ``reading`` names it, so that the
-run can refuse what only controllers and sources may do.
+run can refuse what only controllers and sources may do. Each trigger is asked for its next
+step when the run plans (as it starts, and each time it is asked to go on) and after each
+step it fires at, so that the loop pays nothing for the plugins that are not due.
 
 A checkpoint keeps the state of every plugin the scene names, under its name. It is taken
 between steps or from an observer's hook (a recorder's), never while the sources and the
@@ -29,11 +31,20 @@ from .events import Event
 from .interfaces import Controller, Observer, Source
 from .plugins import PluginManager
 from .scene import Scene
+from .triggers import Trigger
 
 if TYPE_CHECKING:
     from .simulation import Simulation
 
 NEVER = 2**62  # the step of a trigger that never fires again
+
+
+def _first(trigger: Trigger | None, step: int) -> int:
+    """The first step >= ``step`` at which ``trigger`` fires (NEVER for none)."""
+    if trigger is None:
+        return NEVER
+    due = trigger.next_step(step)
+    return NEVER if due is None else due
 
 
 class Operations:
@@ -64,6 +75,9 @@ class Operations:
         self._observing: int | None = None  # index of the observer being serviced
         self._caught_up: set[int] = set()  # observers that saw the resume step before
         self._host = host
+        self._scheduled: list[Source | Controller | Observer] = []  # in the order served
+        self._due: list[int] = []  # the next step each fires at
+        self._next = NEVER  # the first of them
 
     def _each_observer(self, call: Callable[[Observer], object]) -> None:
         """``call`` each observer with ``reading`` naming it (restored after: a publish
@@ -87,44 +101,54 @@ class Operations:
             plugin.bind(host)
         self._each_observer(lambda observer: observer.bind(host))
 
-    def next_due(self, step: int) -> int:
-        """The first step >= ``step`` at which some trigger fires."""
-        plugins: list[Source | Controller | Observer] = [
-            *self.sources,
-            *self.controllers,
-            *self.observers,
-        ]
-        due = [
-            n
-            for item in plugins
-            if item.trigger is not None and (n := item.trigger.next_step(step)) is not None
-        ]
-        return min(due, default=NEVER)
+    def plan(self, step: int) -> None:
+        """Read every plugin's trigger: the first step >= ``step`` at which each fires (the
+        run plans when it starts and each time it is asked to go on, so that observers
+        appended in between are seen)."""
+        self._scheduled = [*self.sources, *self.controllers, *self.observers]
+        self._due = [_first(plugin.trigger, step) for plugin in self._scheduled]
+        self._next = min(self._due) if self._due else NEVER
+
+    @property
+    def next_due(self) -> int:
+        """The first step, from the one planned for, at which some trigger fires."""
+        return self._next
 
     def service(self, step: int, resumed: bool = False) -> None:
-        """Call every plugin whose trigger fires at ``step``; at a resumed run's first step,
-        only the observers that had not seen it."""
-        host = self._host
+        """Call every plugin whose trigger fires at ``step`` (sources, then controllers,
+        then observers), and plan each one's next step; at a resumed run's first step, only
+        the observers that had not seen it."""
+        if step != self._next:
+            return
+        host, due, acting = self._host, self._due, len(self.sources) + len(self.controllers)
         self._acting = not resumed
         try:
-            for source in self.sources if not resumed else ():
-                if source.trigger is not None and source.trigger(step):
-                    source.apply(host)
-            for controller in self.controllers if not resumed else ():
-                if controller.trigger is not None and controller.trigger(step):
-                    controller.control(host)
+            for k in range(acting):
+                if due[k] == step:
+                    plugin = self._scheduled[k]
+                    due[k] = _first(plugin.trigger, step + 1)
+                    if resumed:
+                        continue
+                    if k < len(self.sources):
+                        self.sources[k].apply(host)
+                    else:
+                        self.controllers[k - len(self.sources)].control(host)
         finally:
             self._acting = False
         try:
-            for k, observer in enumerate(self.observers):
-                if resumed and id(observer) in self._caught_up:
-                    continue
-                if observer.trigger is not None and observer.trigger(step):
-                    self.reading, self._observing = observer, k
+            for k in range(acting, len(due)):
+                if due[k] == step:
+                    observer = self.observers[k - acting]
+                    due[k] = _first(observer.trigger, step + 1)
+                    if resumed and id(observer) in self._caught_up:
+                        continue
+                    self.reading, self._observing = observer, k - acting
                     observer.observe(host)
         finally:
             self.reading, self._observing = None, None
-            self._caught_up = set()  # from now on every observer sees every step
+            if self._caught_up:
+                self._caught_up = set()  # from now on every observer sees every step
+            self._next = min(due) if due else NEVER
 
     def deliver(self, event: Event) -> None:
         """Hand ``event`` to every source, controller and observer."""

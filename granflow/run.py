@@ -55,6 +55,8 @@ class Run:
         self._wall_time = 0.0
         self._run_tick: float | None = None
         self._particle_steps = 0.0
+        self._alive: int | None = None  # particles in play, counted when none came or went
+        self._check_due = 0  # the next step the stability checks run at
 
     def bind(self) -> None:
         """Bind the plugins to the simulation (once the engine has its walls)."""
@@ -85,6 +87,7 @@ class Run:
         a = self.system.state.n
         diam = np.asarray(diam)
         ids = self.engine.insert(np.asarray(pos), diam, self.system.masses(diam), vel)
+        self._alive = None
         self.checks.transfer(np.arange(a, self.system.state.n), 1.0)  # their energy
         self._emit(events.INSERTED, ids)
         return ids
@@ -100,6 +103,7 @@ class Run:
         ids = s.ids[rows].copy()
         self.checks.transfer(rows, -1.0)  # they take their energy with them
         self.engine.park(rows, ids)
+        self._alive = None
         self._emit(events.DISCHARGED, ids, reason=reason)
         return ids
 
@@ -143,6 +147,7 @@ class Run:
             self.engine.prime()
         self.operations.start()
         self._emit(events.RUN_STARTED, resumed=self.resumed)
+        self._plan(self.step)
         self._service(self.resumed)
 
     def run(self, steps: int | None = None) -> None:
@@ -151,28 +156,37 @@ class Run:
             raise RuntimeError("this simulation has finished")
         self.start()
         end = self.step + (self.scene.steps if steps is None else int(steps))
+        self._plan(self.step + 1)
         self._run_tick = time.perf_counter()
+        operations, advance = self.operations, self.engine.advance
         try:
             while self.step < end and self.stopped is None:
-                target = min(end, self._next_due())
-                self._particle_steps += (target - self.step) * self.system.state.n_alive
-                self.engine.advance(target - self.step)
+                target = min(end, self._check_due, operations.next_due)
+                if self._alive is None:
+                    self._alive = self.system.state.n_alive
+                self._particle_steps += (target - self.step) * self._alive
+                advance(target - self.step)
                 self.step = target
                 self._service()
         finally:
             self._wall_time += time.perf_counter() - self._run_tick
             self._run_tick = None
 
-    def _next_due(self) -> int:
-        nxt = self.step + 1
-        return min(self.checks.trigger.next_step(nxt), self.operations.next_due(nxt))
+    def _plan(self, step: int) -> None:
+        """Ask every trigger for its first step from ``step`` on."""
+        self._check_due = self.checks.trigger.next_step(step)
+        self._alive = None  # counted again: particles may have come or gone in between
+        self.operations.plan(step)
 
     def _service(self, resumed: bool = False) -> None:
         """The checks and plugins due now. A resumed run's first step was serviced before its
         checkpoint: only the observers that start anew see it again."""
-        if not resumed and self.checks.trigger(self.step):
-            self.checks.check(self.step)
-        self.operations.service(self.step, resumed)
+        step = self.step
+        if step == self._check_due:
+            self._check_due = self.checks.trigger.next_step(step + 1)
+            if not resumed:
+                self.checks.check(step)
+        self.operations.service(step, resumed)
 
     def finish(self) -> dict[str, Any]:
         """End the run: final stability check, run-ended notifications; returns the summary."""
