@@ -68,10 +68,14 @@ def color_range(
 
 
 def particle_colors(
-    frame: Frame, color_by: str = "speed", speed_scale: float | None = None
+    frame: Frame,
+    color_by: str = "speed",
+    speed_scale: float | None = None,
+    scale: tuple[float, float] | None = None,
 ) -> np.ndarray:
-    """(N, 3) uint8 colours: by speed or by neighbour count, on ``color_range``."""
-    low, high = color_range(frame, color_by, speed_scale)
+    """(N, 3) uint8 colours: by speed or by neighbour count, on ``color_range`` (``scale``,
+    where the caller has it already)."""
+    low, high = color_range(frame, color_by, speed_scale) if scale is None else scale
     if color_by == "speed":
         values = np.abs(np.asarray(frame.vel))
     else:

@@ -242,17 +242,19 @@ def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameSt
     the ends of the colour bar."""
     set_time(rec, frame.step, frame.t)
     ids = np.asarray(frame.ids, np.int64)
+    low, high = colors.color_range(frame, style.color_by, style.speed_scale)
     rec.log(
         PARTICLES,
         rr.Points2D(
             _xy(frame.pos),
             radii=0.5 * np.asarray(frame.diam, np.float32),
-            colors=colors.particle_colors(frame, style.color_by, style.speed_scale),
+            colors=colors.particle_colors(
+                frame, style.color_by, style.speed_scale, scale=(low, high)
+            ),
         ),
         *([rr.AnyValues(particle_id=ids)] if len(ids) else []),
     )
     if style.legend is not None:
-        low, high = colors.color_range(frame, style.color_by, style.speed_scale)
         labels = colors.legend_labels(
             low, high, style.color_by, style.units, fixed=style.speed_scale is not None
         )
