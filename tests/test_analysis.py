@@ -96,6 +96,22 @@ def test_incremental_chunked_and_whole_agree(stride: int) -> None:
     np.testing.assert_array_equal(whole.frames, ends - 49.5)
 
 
+def test_extending_by_whole_windows_is_adding_frame_by_frame() -> None:
+    """Whole windows, back to back, leave the window as adding their frames one by one
+    does, bit for bit, floats included (other blocks sum in another order: the same means
+    for counts, to rounding for floats)."""
+    fields = np.random.default_rng(5).normal(3.0, 1.0, (500, 4, 2))
+    added, extended = WindowMean(100), WindowMean(100)
+    for field in fields:
+        added.add(field)
+    for block in np.split(fields, [100, 200, 300, 400]):
+        extended.extend(block)
+    a, b = added.checkpoint_state(), extended.checkpoint_state()
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(np.asarray(a[key]), np.asarray(b[key]), err_msg=key)
+
+
 def test_running_mean_of_floats_stays_accurate() -> None:
     x = np.random.default_rng(4).normal(5.0, 1.0, (20_000, 3))
     wm = WindowMean(100, 1)

@@ -304,6 +304,8 @@ class WindowMean:
         n = len(v)
         if n == 0:
             return np.empty((0, *buf.shape[1:]))
+        if n == self.n_avg == self.stride and self.n_seen % n == 0:
+            return self._whole_window(v)
         h = min(self.n_seen, self.n_avg)
         g0 = self.n_seen - h  # frame index of chain[0]
         history = buf[(g0 + np.arange(h)) % self.n_avg]
@@ -320,6 +322,18 @@ class WindowMean:
         self._means.extend(means)
         self._ends.extend(ends.tolist())
         return means
+
+    def _whole_window(self, values: np.ndarray) -> np.ndarray:
+        """``extend`` by exactly the next back-to-back window: the ring becomes it, and its
+        mean is the one ``add`` gives at the window's last frame."""
+        assert self._buf is not None
+        self._buf[:] = values
+        self._total = self._buf.sum(axis=0)
+        mean = self._total / self.n_avg
+        self.n_seen += self.n_avg
+        self._means.append(mean)
+        self._ends.append(self.n_seen - 1)
+        return mean[None]
 
     def checkpoint_state(self) -> dict[str, Any]:
         """What it has seen, for a checkpoint: the count of fields and the windows' ends,
