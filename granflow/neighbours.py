@@ -70,7 +70,7 @@ class NeighbourList:
         half = 0.5 * (hi - lo)
         inside = np.abs(offset.real) <= half.real + reach
         inside &= np.abs(offset.imag) <= half.imag + reach
-        near = np.flatnonzero(inside)
+        near = inside.nonzero()[0]
         added = len(self.reference) < state.n
         return np.concatenate((near, np.arange(len(self.reference), state.n))) if added else near
 
