@@ -353,3 +353,34 @@ def test_colour_bar_and_view_around_the_walls(live_run: tuple[Path, MemoryRecord
     labels = _column(path, "/" + rl.LEGEND_LABELS, "Points2D:labels")
     assert sorted(labels) == list(range(0, STEPS + 1, EVERY))
     assert labels[STEPS][0].startswith("|v| p95:") and labels[STEPS][1].startswith("|v| p5:")
+
+
+def _times(path: Path, entity: str) -> dict[int, Any]:
+    """Step -> time of the rows of one entity's scalars."""
+    out: dict[int, Any] = {}
+    for chunk in _chunks(path, entity):
+        batch = chunk.to_record_batch()
+        if "Scalars:scalars" in batch.schema.names:
+            steps, times = batch.column(rl.STEP).to_pylist(), batch.column(rl.TIME).to_pylist()
+            out |= dict(zip(steps, times, strict=True))
+    return out
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+def test_statistics_sent_in_batches_are_the_rows_logged_one_by_one(
+    tmp_path: Path, batch: int
+) -> None:
+    """The live recorder sends its statistics ``stats_batch`` samples at a time (7 samples
+    over 300 steps: a batch left over at the end): the same rows at the same steps and
+    times, with the same values, as the converter's row by row."""
+    keep, _ = _run(granflow.load_scene("small_hopper"), tmp_path / "live", stats_batch=batch)
+    live, converted = tmp_path / "live" / "run.rrd", tmp_path / "converted.rrd"
+    convert_record(keep, converted)
+    stats = list(keep.statistics())
+    assert len(stats) == 7
+    for name in stats[0].values:
+        entity = f"/{rl.STATS}/{name}"
+        values = _column(live, entity, "Scalars:scalars")
+        assert sorted(values) == [s.step for s in stats]
+        assert values == _column(converted, entity, "Scalars:scalars")
+        assert _times(live, entity) == _times(converted, entity)

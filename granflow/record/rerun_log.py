@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -280,6 +280,20 @@ def log_statistics(rec: rr.RecordingStream, stats: Statistics) -> None:
     set_time(rec, stats.step, stats.t)
     for name, value in stats.values.items():
         rec.log(f"{STATS}/{_path_part(name)}", rr.Scalars(float(value)))
+
+
+def send_statistics(rec: rr.RecordingStream, samples: Sequence[Statistics]) -> None:
+    """Samples of the statistics, each statistic's as one column at the samples' steps and
+    times: the rows ``log_statistics`` logs one at a time, in one call per statistic."""
+    if not samples:
+        return
+    indexes = [
+        rr.TimeColumn(STEP, sequence=[int(s.step) for s in samples]),
+        rr.TimeColumn(TIME, duration=[float(s.t) for s in samples]),
+    ]
+    for name in samples[0].values:
+        column = rr.Scalars.columns(scalars=[float(s.values[name]) for s in samples])
+        rec.send_columns(f"{STATS}/{_path_part(name)}", indexes=indexes, columns=column)
 
 
 def log_measurement(

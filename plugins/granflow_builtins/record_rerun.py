@@ -15,15 +15,18 @@ from granflow.params import Param, declare, integer, one_of, optional, positive_
 from granflow.record import rerun_log as rl
 from granflow.record.capture import frame_of, line_walls_of, run_info_of, statistics_of
 from granflow.record.colors import COLOR_MODES
+from granflow.record.model import Statistics
 from granflow.record.rates import OUTFLOW_RATE, OutflowRate
 from granflow.record.rrd_file import RrdFile
 from granflow.triggers import Periodic
 
 
-def _close_unfinished(rec: Any, rrd: RrdFile) -> None:
+def _close_unfinished(rec: Any, rrd: RrdFile, pending: list[Statistics]) -> None:
     """Close the recording of a run that ended without its end (an exception): the file
-    keeps what reached it; a write the disk refused was, or will be, reported by the run."""
+    keeps what reached it and the statistics samples not yet sent; a write the disk refused
+    was, or will be, reported by the run."""
     with contextlib.suppress(OSError):
+        rl.send_statistics(rec, pending)
         rl.close_rrd(rec, rrd)
 
 
@@ -35,7 +38,8 @@ class RerunRecorder(LiveRecorder):
     the frame's speeds, or from 0 to ``speed_scale`` when given) or "density" (how many
     particles have their centre within 1.5 mean pair diameters, over 6: the first shell of
     a hexagonal packing). The statistics are those of the MCAP record, ``outflow_rate``
-    included. With ``stream_to`` (a viewer's gRPC URL, ``rerun+http://HOST:PORT/proxy``)
+    included, sent ``stats_batch`` samples at a time (one call per statistic, not one per
+    sample and statistic; 1 sends each as it comes). With ``stream_to`` (a viewer's gRPC URL, ``rerun+http://HOST:PORT/proxy``)
     the same data also goes to that viewer; one that is closed or never connects costs the
     run nothing. The file is readable while the run goes on and complete once the run has
     ended; a write the disk refuses ends the run with an OSError naming the file. Nothing
@@ -53,6 +57,7 @@ class RerunRecorder(LiveRecorder):
             "length/s",
         ),
         stream_to=Param(optional(text), "a viewer's gRPC URL that the run streams to as well"),
+        stats_batch=Param(integer(low=1), "statistics samples sent together"),
     )
     def __init__(
         self,
@@ -61,8 +66,11 @@ class RerunRecorder(LiveRecorder):
         color_by: str = "speed",
         speed_scale: float | None = None,
         stream_to: str | None = None,
+        stats_batch: int = 10,
     ) -> None:
         self.trigger = Periodic(every)
+        self.stats_batch = stats_batch
+        self._pending: list[Statistics] = []  # statistics samples not yet sent
         self.file = file
         self.color_by = color_by
         self.speed_scale = speed_scale
@@ -71,7 +79,9 @@ class RerunRecorder(LiveRecorder):
         self._outflow = OutflowRate()
         self.rec: Any = None
         self._rrd: RrdFile | None = None
-        self._finalizer: weakref.finalize[[Any, RrdFile], RerunRecorder] | None = None
+        self._finalizer: (
+            weakref.finalize[[Any, RrdFile, list[Statistics]], RerunRecorder] | None
+        ) = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
 
@@ -93,7 +103,9 @@ class RerunRecorder(LiveRecorder):
             name=simulation.scene.name,
             stream_to=self.stream_to,
         )
-        self._finalizer = weakref.finalize(self, _close_unfinished, self.rec, self._rrd)
+        self._finalizer = weakref.finalize(
+            self, _close_unfinished, self.rec, self._rrd, self._pending
+        )
         rl.log_series_names(self.rec, names)
         rl.log_run_info(self.rec, info, simulation.step, simulation.time)
         self._walls = info.segments
@@ -105,8 +117,14 @@ class RerunRecorder(LiveRecorder):
         self._sync_walls(simulation)
         self._last_step = simulation.step
         rl.log_frame(self.rec, frame_of(simulation), self._style)
-        rl.log_statistics(self.rec, self._outflow(statistics_of(simulation)))
+        self._pending.append(self._outflow(statistics_of(simulation)))
+        if len(self._pending) >= self.stats_batch:
+            self._send_statistics()
         self._check()
+
+    def _send_statistics(self) -> None:
+        rl.send_statistics(self.rec, self._pending)
+        self._pending.clear()  # the list the finalizer holds
 
     def _check(self) -> None:
         """End the run (an OSError naming the file) once the disk has refused a write."""
@@ -137,6 +155,7 @@ class RerunRecorder(LiveRecorder):
             return
         if self._last_step != simulation.step:  # the final state, off the trigger's grid
             self.observe(simulation)
+        self._send_statistics()
         if self._finalizer is not None:
             self._finalizer.detach()
         rec, rrd, self.rec, self._rrd = self.rec, self._rrd, None, None
