@@ -1,7 +1,8 @@
 """Wall time of the paper's full Fig. 1 run (140,000 steps), the issue's speed target.
 
 The engine alone: the scene's density observer (which samples every step for the paper's
-100-step means) is left out, as in the LAMMPS comparison; it adds about 29 % on fig1.
+100-step means) is left out, as in the LAMMPS comparison (``test_user_run.py`` measures
+what it and the recorders add).
 Run: ``pytest benchmarks/test_fig1.py --benchmark-only``; ``--bench-size tiny`` runs
 2,000 steps instead.
 """
