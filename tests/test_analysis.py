@@ -96,6 +96,22 @@ def test_incremental_chunked_and_whole_agree(stride: int) -> None:
     np.testing.assert_array_equal(whole.frames, ends - 49.5)
 
 
+def test_extending_by_whole_windows_is_adding_frame_by_frame() -> None:
+    """Whole windows, back to back, leave the window as adding their frames one by one
+    does, bit for bit, floats included (other blocks sum in another order: the same means
+    for counts, to rounding for floats)."""
+    fields = np.random.default_rng(5).normal(3.0, 1.0, (500, 4, 2))
+    added, extended = WindowMean(100), WindowMean(100)
+    for field in fields:
+        added.add(field)
+    for block in np.split(fields, [100, 200, 300, 400]):
+        extended.extend(block)
+    a, b = added.checkpoint_state(), extended.checkpoint_state()
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(np.asarray(a[key]), np.asarray(b[key]), err_msg=key)
+
+
 def test_running_mean_of_floats_stays_accurate() -> None:
     x = np.random.default_rng(4).normal(5.0, 1.0, (20_000, 3))
     wm = WindowMean(100, 1)
@@ -119,6 +135,71 @@ def test_probe_density_counts_known_occupancy() -> None:
     np.testing.assert_allclose(series.times(2e-4), [49.5 * 2e-4, 149.5 * 2e-4])
     real = probe_density([np.column_stack((f.real, f.imag)) for f in frames])
     np.testing.assert_array_equal(real.probe(), series.probe())  # (N, 2) input works too
+
+
+@pytest.mark.parametrize(
+    "grid",
+    [BoxGrid.axis(0.42, 60.0), BoxGrid.covering(-5.0, 5.0, 0.0, 9.0), BoxGrid.probe()],
+    ids=["axis", "covering", "probe"],
+)
+def test_counting_the_particles_near_the_boxes_in_one_pass_counts_every_frame(
+    grid: BoxGrid,
+) -> None:
+    """What the density observer does, counting in one labelled pass only the particles
+    whose earlier place lay near the boxes (a different set every few frames), gives frame
+    by frame what counting every particle gives: random centres that moved less than the
+    margin, some exactly on box edges, empty (NaN) slots and parked particles far away."""
+    rng = np.random.default_rng(7)
+    lo, hi = grid.bounds()
+    n, margin = 400, 0.2
+    flat, labels, frames = [], [], []
+    for k in range(64):
+        if k % 8 == 0:  # the places the particles are measured from, and those near the boxes
+            ref = rng.uniform(lo.real - 3, hi.real + 3, n) + 1j * rng.uniform(
+                lo.imag - 3, hi.imag + 3, n
+            )
+            near = np.flatnonzero(
+                (ref.real >= lo.real - margin)
+                & (ref.real <= hi.real + margin)
+                & (ref.imag >= lo.imag - margin)
+                & (ref.imag <= hi.imag + margin)
+            )
+        step = rng.uniform(0, 0.5 * margin, n) * np.exp(2j * np.pi * rng.uniform(size=n))
+        frame = ref + step
+        on_edges = grid.x0 + grid.box * rng.integers(0, grid.nx + 1, 10)
+        frame[near[:10]] = on_edges[: len(near[:10])] + 1j * (
+            grid.y0 + grid.box * rng.integers(0, grid.ny + 1, len(near[:10]))
+        )
+        frame[near[10:15]] = np.nan
+        frame[near[15:20]] = 3.0 * rng.integers(0, 1500, len(near[15:20])) - 1e9j
+        frames.append(frame)
+        flat.append(frame[near])
+        labels.append(np.full(len(near), k))
+    batched = grid.counts(np.concatenate(flat), np.concatenate(labels), len(frames))
+    assert batched.shape == (64, *grid.shape)
+    for frame, counts in zip(frames, batched, strict=True):
+        np.testing.assert_array_equal(counts, every_particle_counts(grid, frame))
+        np.testing.assert_array_equal(grid.counts(frame), counts)
+    assert batched.sum() > 64
+
+
+def every_particle_counts(grid: BoxGrid, p: np.ndarray) -> np.ndarray:
+    """The box counts of one frame as they were first written: the centres in a box
+    selected, then binned."""
+    fx = np.floor((p.real - grid.x0) / grid.box)
+    fy = np.floor((p.imag - grid.y0) / grid.box)
+    ok = (fx >= 0) & (fx < grid.nx) & (fy >= 0) & (fy < grid.ny)
+    flat = fy[ok].astype(np.intp) * grid.nx + fx[ok].astype(np.intp)
+    return np.bincount(flat, minlength=grid.nx * grid.ny).reshape(grid.shape)
+
+
+@pytest.mark.parametrize(("n_avg", "stride"), [(1, 1), (5, 1), (10, 10), (10, 3), (7, 9)])
+def test_until_window_end_counts_the_frames_to_the_next_window(n_avg: int, stride: int) -> None:
+    window = WindowMean(n_avg, stride)
+    for _ in range(40):
+        ahead = window.until_window_end()
+        means = [window.add(np.ones(1)) for _ in range(ahead)]
+        assert all(m is None for m in means[:-1]) and means[-1] is not None
 
 
 def test_axis_space_time_puts_each_particle_in_its_row() -> None:

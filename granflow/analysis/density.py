@@ -122,21 +122,37 @@ class BoxGrid:
         With ``frame`` (one frame index per position) many frames are counted in one pass.
         """
         p = as_complex(positions)
-        fx = np.floor((p.real - self.x0) / self.box)
-        fy = np.floor((p.imag - self.y0) / self.box)
-        ok = (fx >= 0) & (fx < self.nx) & (fy >= 0) & (fy < self.ny)  # NaN compares False
-        flat = fy[ok].astype(np.intp) * self.nx + fx[ok].astype(np.intp)
+        fx = np.subtract(p.real, self.x0)
+        fx /= self.box
+        np.floor(fx, out=fx)
+        fy = np.subtract(p.imag, self.y0)
+        fy /= self.box
+        np.floor(fy, out=fy)
+        ok = fx >= 0  # NaN compares False
+        ok &= fx < self.nx
+        ok &= fy >= 0
+        ok &= fy < self.ny
+        fy *= self.nx
+        fy += fx  # the box's flat index, exact where ok
         size = self.nx * self.ny
-        if frame is None:
-            return np.bincount(flat, minlength=size).reshape(self.shape)
-        if n_frames is None:
-            raise ValueError("counts over labelled frames needs n_frames")
-        f = np.asarray(frame, np.intp).ravel()[ok]
-        if f.size and (f.min() < 0 or f.max() >= n_frames):
-            raise ValueError("frame labels must lie in [0, n_frames)")
-        return np.bincount(f * size + flat, minlength=n_frames * size).reshape(
-            (n_frames, *self.shape)
-        )
+        frames = 1
+        if frame is not None:
+            if n_frames is None:
+                raise ValueError("counts over labelled frames needs n_frames")
+            f = np.asarray(frame, np.intp).ravel()
+            if f.size and (f.min() < 0 or f.max() >= n_frames):
+                raise ValueError("frame labels must lie in [0, n_frames)")
+            fy += f * size
+            frames = n_frames
+        # the centres in no box go to one bin past the end, with no selection to make
+        flat = np.where(ok, fy, frames * size).astype(np.intp)
+        counts = np.bincount(flat, minlength=frames * size + 1)[:-1]
+        return counts.reshape(self.shape if frame is None else (frames, *self.shape))
+
+    def bounds(self) -> tuple[complex, complex]:
+        """The lower-left and upper-right corners of the boxes together."""
+        lo = complex(self.x0, self.y0)
+        return lo, lo + complex(self.nx * self.box, self.ny * self.box)
 
     def __call__(self, positions: np.ndarray, diameters: np.ndarray | None = None) -> np.ndarray:
         """The box counts of one frame (diameters are not used: the paper counts centres)."""
@@ -257,6 +273,12 @@ class WindowMean:
         due: np.ndarray | bool = (k >= 0) & (k % self.stride == 0)
         return due
 
+    def until_window_end(self) -> int:
+        """How many more frames until a window ends (1: the next frame ends one)."""
+        first = self.n_avg - 1  # the frame index the first window ends at
+        later = -(-max(self.n_seen - first, 0) // self.stride)  # windows ended before n_seen
+        return first + later * self.stride - self.n_seen + 1
+
     def add(self, value: np.ndarray) -> np.ndarray | None:
         """Add the next frame's field; returns the window mean if a window ends here."""
         v = np.asarray(value, float)
@@ -282,6 +304,8 @@ class WindowMean:
         n = len(v)
         if n == 0:
             return np.empty((0, *buf.shape[1:]))
+        if n == self.n_avg == self.stride and self.n_seen % n == 0:
+            return self._whole_window(v)
         h = min(self.n_seen, self.n_avg)
         g0 = self.n_seen - h  # frame index of chain[0]
         history = buf[(g0 + np.arange(h)) % self.n_avg]
@@ -298,6 +322,18 @@ class WindowMean:
         self._means.extend(means)
         self._ends.extend(ends.tolist())
         return means
+
+    def _whole_window(self, values: np.ndarray) -> np.ndarray:
+        """``extend`` by exactly the next back-to-back window: the ring becomes it, and its
+        mean is the one ``add`` gives at the window's last frame."""
+        assert self._buf is not None
+        self._buf[:] = values
+        self._total = self._buf.sum(axis=0)
+        mean = self._total / self.n_avg
+        self.n_seen += self.n_avg
+        self._means.append(mean)
+        self._ends.append(self.n_seen - 1)
+        return mean[None]
 
     def checkpoint_state(self) -> dict[str, Any]:
         """What it has seen, for a checkpoint: the count of fields and the windows' ends,

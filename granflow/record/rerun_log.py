@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -242,17 +242,19 @@ def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameSt
     the ends of the colour bar."""
     set_time(rec, frame.step, frame.t)
     ids = np.asarray(frame.ids, np.int64)
+    low, high = colors.color_range(frame, style.color_by, style.speed_scale)
     rec.log(
         PARTICLES,
         rr.Points2D(
             _xy(frame.pos),
             radii=0.5 * np.asarray(frame.diam, np.float32),
-            colors=colors.particle_colors(frame, style.color_by, style.speed_scale),
+            colors=colors.particle_colors(
+                frame, style.color_by, style.speed_scale, scale=(low, high)
+            ),
         ),
         *([rr.AnyValues(particle_id=ids)] if len(ids) else []),
     )
     if style.legend is not None:
-        low, high = colors.color_range(frame, style.color_by, style.speed_scale)
         labels = colors.legend_labels(
             low, high, style.color_by, style.units, fixed=style.speed_scale is not None
         )
@@ -278,6 +280,20 @@ def log_statistics(rec: rr.RecordingStream, stats: Statistics) -> None:
     set_time(rec, stats.step, stats.t)
     for name, value in stats.values.items():
         rec.log(f"{STATS}/{_path_part(name)}", rr.Scalars(float(value)))
+
+
+def send_statistics(rec: rr.RecordingStream, samples: Sequence[Statistics]) -> None:
+    """Samples of the statistics, each statistic's as one column at the samples' steps and
+    times: the rows ``log_statistics`` logs one at a time, in one call per statistic."""
+    if not samples:
+        return
+    indexes = [
+        rr.TimeColumn(STEP, sequence=[int(s.step) for s in samples]),
+        rr.TimeColumn(TIME, duration=[float(s.t) for s in samples]),
+    ]
+    for name in samples[0].values:
+        column = rr.Scalars.columns(scalars=[float(s.values[name]) for s in samples])
+        rec.send_columns(f"{STATS}/{_path_part(name)}", indexes=indexes, columns=column)
 
 
 def log_measurement(
