@@ -1,5 +1,6 @@
 """Pair-to-particle sums through the pair incidence matrix (one column per pair: +1 at its
-first particle, -1 at its second when that one is free).
+first particle, -1 at its second when that one is free; +1 at both for the torques of
+tangential forces, which turn both partners the same way).
 
 The matrix is kept in compressed-column form and applied with SciPy's compiled kernel
 directly: built at every neighbour-list rebuild and applied at every step, it would otherwise
@@ -21,8 +22,9 @@ except ImportError:  # pragma: no cover - depends on the SciPy build
 
 
 class Incidence:
-    """Sums complex pair values onto ``n_rows`` particles: +v at row i, -v at row j, in the
-    precision ``dtype`` (complex128 or complex64) of the values."""
+    """Sums complex pair values onto ``n_rows`` particles: +v at row i, ``reaction`` * v at
+    row j (-v, Newton's third law, unless said), in the precision ``dtype`` (complex128 or
+    complex64) of the values."""
 
     def __init__(
         self,
@@ -30,6 +32,7 @@ class Incidence:
         rows_j: np.ndarray | None,
         n_rows: int,
         dtype: type = np.complex128,
+        reaction: float = -1.0,
     ) -> None:
         size = len(rows_i)
         self.shape = (int(n_rows), size)
@@ -42,7 +45,7 @@ class Incidence:
             np.cumsum(1 + free_j, out=self.indptr[1:])
             keep = np.column_stack((np.ones(size, bool), free_j)).ravel()
             indices = np.column_stack((rows_i, rows_j)).ravel()[keep]
-            data = np.column_stack((np.ones(size), -np.ones(size))).ravel()[keep]
+            data = np.column_stack((np.ones(size), np.full(size, reaction))).ravel()[keep]
         self.indices = indices.astype(np.int32)
         self.data: np.ndarray = data.astype(dtype)
         self._out: np.ndarray = np.empty(self.shape[0], dtype)

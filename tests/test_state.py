@@ -6,7 +6,7 @@ import typing
 
 import numpy as np
 
-from granflow.state import _FREE_COLUMNS, ParticleState
+from granflow.state import _FREE_COLUMNS, SPIN_ARRAYS, ParticleState
 
 
 def test_insert_grow_compact_keep_every_column_aligned() -> None:
@@ -57,11 +57,18 @@ def test_the_declared_arrays_are_the_state_s_live_views_of_their_dtypes() -> Non
     assert {name: np.dtype(_FREE_COLUMNS[name]) for name in _FREE_COLUMNS} == {
         name: np.dtype(arrays[name]) for name in _FREE_COLUMNS
     }
-    state = ParticleState(np.array([5 + 0j]), np.array([0.5]), capacity=1)
-    state.insert(np.arange(3) + 0j, np.ones(3), np.ones(3))
-    state.alive[1] = False
-    state.compact()
-    for name, scalar in arrays.items():
-        value = getattr(state, name)
-        assert isinstance(value, np.ndarray) and value.dtype == scalar, name
-        assert len(value) == (3 if name.endswith("_all") else 2), name
+    assert set(SPIN_ARRAYS) <= set(arrays)
+    for spinning in (False, True):
+        state = ParticleState(np.array([5 + 0j]), np.array([0.5]), capacity=1)
+        if spinning:
+            state.spin(0.5)
+        state.insert(np.arange(3) + 0j, np.ones(3), np.ones(3))
+        state.alive[1] = False
+        state.compact()
+        for name, scalar in arrays.items():
+            if name in SPIN_ARRAYS and not spinning:  # rotation off: no angular arrays
+                assert not hasattr(state, name), name
+                continue
+            value = getattr(state, name)
+            assert isinstance(value, np.ndarray) and value.dtype == scalar, name
+            assert len(value) == (3 if name.endswith("_all") else 2), name
