@@ -31,6 +31,7 @@ from scipy.spatial import cKDTree
 from .accumulators import Accumulator, AccumulatorReplaced
 from .cellgrid import StaticDiscGrid
 from .errors import PluginError
+from .rotation import add_slip
 from .scatter import Incidence
 from .state import ParticleState
 
@@ -69,6 +70,9 @@ class ContactBatch(ABC):
       ``real``, ``complex``: the group's precision (float64 and complex128 by default), the
       dtype of every per-contact field and of ``scratch``'s arrays.
 
+    With ``spin`` (a scene with rotation, ``granflow.rotation``) ``vt`` includes the
+    partners' spin at the contact point, and ``spin_incidence`` sums the torques.
+
     The fields are refilled in place every step (work arrays of the list's length, made at
     each rebuild), so a law or observer that keeps one beyond the step must copy it; a law
     that needs room for its own intermediate results asks ``scratch``.
@@ -82,9 +86,16 @@ class ContactBatch(ABC):
     vn: np.ndarray
     vt: np.ndarray
 
-    def __init__(self, history_columns: tuple[str, ...], dt: float, dtype: str = "float64") -> None:
+    def __init__(
+        self,
+        history_columns: tuple[str, ...],
+        dt: float,
+        dtype: str = "float64",
+        spin: bool = False,
+    ) -> None:
         self.history_columns = history_columns
         self.dt = dt
+        self.spin = spin
         self.real = np.dtype(dtype).type
         self.complex = np.result_type(self.real, np.complex64).type
         self.history: dict[str, np.ndarray] = {}
@@ -102,6 +113,7 @@ class ContactBatch(ABC):
         self.xi = empty  # geometry of the last update: none yet
         self.touch = np.empty(0, bool)
         self.incidence = Incidence(np.empty(0, np.intp), None, 0, self.complex)
+        self.spin_incidence: Incidence | None = None
         for name in self.history_columns:
             self.history[name] = empty
         self.size = 0
@@ -142,6 +154,8 @@ class ContactBatch(ABC):
             assert keys is not None
             self._carry_history(keys)
         self.incidence = Incidence(rows_i, rows_j, n_free, self.complex)
+        if self.spin:
+            self.spin_incidence = Incidence(rows_i, rows_j, n_free, self.complex, reaction=1.0)
 
     def _carry_history(self, keys: np.ndarray) -> None:
         """History columns for the new list: old values where a pair key survives, else 0.
@@ -266,8 +280,9 @@ class PairContacts(ContactBatch):
         history: tuple[str, ...],
         dt: float,
         dtype: str = "float64",
+        spin: bool = False,
     ) -> None:
-        super().__init__(history, dt, dtype)
+        super().__init__(history, dt, dtype, spin)
         w = state.n_walls
         self._wall_pos = state.pos_all[:w].copy()
         self._wall_dmax = float(state.diam_all[:w].max()) if w else 0.0
@@ -371,6 +386,8 @@ class PairContacts(ContactBatch):
         rel = np.multiply(dv, conj, out=self.scratch("core.rel", c))
         self.vn = rel.real
         self.vt = rel.imag
+        if self.spin:
+            add_slip(self, state.omega_all, two_sided=True)
         self._clear_derived()
 
     def adopt_chunks(self) -> None:
@@ -397,8 +414,9 @@ class LineContacts(ContactBatch):
         history: tuple[str, ...],
         dt: float,
         dtype: str = "float64",
+        spin: bool = False,
     ) -> None:
-        super().__init__(history, dt, dtype)
+        super().__init__(history, dt, dtype, spin)
         self.set_segments(a, b, friction)
         self.d0 = d0
 
@@ -472,4 +490,6 @@ class LineContacts(ContactBatch):
         self.n = n.astype(self.complex, copy=False)
         self.vn = rel.real
         self.vt = rel.imag
+        if self.spin:
+            add_slip(self, state.omega_all, two_sided=False)
         self._clear_derived()

@@ -29,8 +29,17 @@ ROUNDING = 1e-9  # of the energies summed: a difference below it is rounding
 
 
 def kinetic(state: ParticleState) -> float:
-    """Kinetic energy of the particles in play."""
-    return 0.5 * float(np.dot(state.mass * state.alive, np.abs(state.vel) ** 2))
+    """Kinetic energy of the particles in play, their spin's included where they spin."""
+    energy = 0.5 * float(np.dot(state.mass * state.alive, np.abs(state.vel) ** 2))
+    return energy + spin_energy(state, state.alive)
+
+
+def spin_energy(state: ParticleState, which: np.ndarray) -> float:
+    """I omega^2 / 2 of the particles ``which`` (a mask or indices); 0 without rotation."""
+    if not state.spinning:
+        return 0.0
+    omega = state.omega[which]
+    return 0.5 * float(np.dot(omega / state.inv_inertia[which], omega))
 
 
 def potential(state: ParticleState, gravity: float) -> float:
@@ -41,7 +50,8 @@ def potential(state: ParticleState, gravity: float) -> float:
 def magnitude(state: ParticleState, gravity: float) -> float:
     """The sum of the magnitudes of the particles' energies, which rounding is relative to."""
     m = state.mass * state.alive
-    return float(np.dot(m, 0.5 * np.abs(state.vel) ** 2 + gravity * np.abs(state.pos.imag)))
+    energy = np.dot(m, 0.5 * np.abs(state.vel) ** 2 + gravity * np.abs(state.pos.imag))
+    return float(energy) + spin_energy(state, state.alive)
 
 
 def stored(groups: Iterable[ContactBatch]) -> float:
@@ -80,8 +90,9 @@ class EnergyBudget:
         m = state.mass[index]
         v2 = np.abs(state.vel[index]) ** 2
         y = state.pos.imag[index]
-        self.allowed += sign * float(np.dot(m, 0.5 * v2 + gravity * y))
-        self.scale += float(np.dot(m, 0.5 * v2 + gravity * np.abs(y)))
+        spin = spin_energy(state, index)
+        self.allowed += sign * (float(np.dot(m, 0.5 * v2 + gravity * y)) + spin)
+        self.scale += float(np.dot(m, 0.5 * v2 + gravity * np.abs(y))) + spin
 
     def gained(self, state: ParticleState, gravity: float) -> tuple[float, float]:
         """(energy beyond the budget, what it may reach before it is a runaway)."""

@@ -5,8 +5,10 @@ plugins)`` makes the neighbour list, the contact groups (free particles and wall
 line walls when there are any), the scene's force laws and its integrator; ``advance(k)``
 does k steps, each: integrator.before_forces, a neighbour-list rebuild when the list says
 so, contact geometry and force laws per group, the forces scattered onto the particles,
-integrator.after_forces. The engine counts no steps and knows no events, sources or
-observers: the run that drives it (``granflow.run``) does.
+integrator.after_forces. With rotation (``granflow.rotation``) the integrator advances the
+spins beside the velocities, the groups add the spin to the slip and the torques are summed
+beside the forces; without, none of it runs. The engine counts no steps and knows no
+events, sources or observers: the run that drives it (``granflow.run``) does.
 """
 
 from __future__ import annotations
@@ -18,8 +20,10 @@ from numpy.typing import ArrayLike
 
 from .build import create_force_laws, create_integrator
 from .contacts import ContactBatch, LineContacts, PairContacts
+from .errors import SceneError
 from .neighbours import SORT_FROM, NeighbourList
 from .plugins import PluginManager
+from .rotation import Rotation, angular_accelerations, torque_sums
 from .system import System
 from .threads import THREAD_FROM, ChunkPool
 
@@ -45,9 +49,13 @@ class Engine:
         self._history = tuple(dict.fromkeys(c for law in self.force_laws for c in law.history))
         numerics = scene.table("numerics")
         self.precision = str(numerics.get("dtype", "float64"))
+        self.rotation = Rotation.of(scene.data.get("rotation"))
+        self.spin = self.rotation is not None
+        if self.rotation is not None:
+            self.state.spin(self.rotation.factor)
         walls = system.walls
         self.pairs = PairContacts(
-            self.state, walls.disc_friction, self._history, self.dt, self.precision
+            self.state, walls.disc_friction, self._history, self.dt, self.precision, self.spin
         )
         self.lines: LineContacts | None = None
         self._line_segments: dict[str, Segments] = {}
@@ -55,6 +63,9 @@ class Engine:
             self._line_segments["walls"] = (walls.seg_a, walls.seg_b, walls.seg_friction)
         self._sync_lines()
         self.integrator = create_integrator(scene, plugins)
+        if self.spin and not self.integrator.integrates_rotation:
+            name = scene.table("integrator")["name"]
+            raise SceneError("integrator.name", name, "does not integrate rotation ([rotation])")
         self.integrator.bind(self.state, self.dt)
         self.window_overlap = 0.0
         threads = int(numerics.get("threads", 1))
@@ -85,7 +96,9 @@ class Engine:
                 np.concatenate(parts) for parts in zip(*self._line_segments.values(), strict=True)
             )
             if self.lines is None:
-                self.lines = LineContacts(a, b, f, self.d0, self._history, self.dt, self.precision)
+                self.lines = LineContacts(
+                    a, b, f, self.d0, self._history, self.dt, self.precision, self.spin
+                )
             else:
                 self.lines.set_segments(a, b, f)
         self.neighbours.invalidate()
@@ -123,6 +136,8 @@ class Engine:
         s.alive[index] = False
         s.pos[index] = 3.0 * self.d0 * ids + 1j * _PARK_Y
         s.vel[index] = 0.0
+        if self.spin:
+            s.omega[index] = 0.0
         self.neighbours.parked(s, index)
 
     # -- the step --------------------------------------------------------------------------------
@@ -134,6 +149,9 @@ class Engine:
     def advance(self, k: int) -> None:
         """Do ``k`` steps."""
         state, dt, integrator, neighbours = self.state, self.dt, self.integrator, self.neighbours
+        if self.spin:
+            self._advance_spinning(k)
+            return
         for _ in range(k):
             integrator.before_forces(state, dt)
             if neighbours.needs_rebuild(state):
@@ -141,9 +159,21 @@ class Engine:
             self._compute_forces()
             integrator.after_forces(state, dt)
 
+    def _advance_spinning(self, k: int) -> None:
+        """``advance`` with rotation: the spins are advanced beside the velocities."""
+        state, dt, integrator, neighbours = self.state, self.dt, self.integrator, self.neighbours
+        for _ in range(k):
+            integrator.before_forces(state, dt)
+            integrator.spin_before_forces(state, dt)
+            if neighbours.needs_rebuild(state):
+                neighbours.rebuild(state, self.contact_groups)
+            self._compute_forces()
+            integrator.after_forces(state, dt)
+            integrator.spin_after_forces(state, dt)
+
     def _compute_forces(self) -> None:
         state = self.state
-        total = None
+        total = torque = None
         for group in self.contact_groups:
             if group.size == 0:
                 continue
@@ -157,6 +187,11 @@ class Engine:
             if peak > self.window_overlap:
                 self.window_overlap = peak
             total = f if total is None else total + f
+            if self.spin:
+                sums = torque_sums(group)
+                torque = sums if torque is None else torque + sums
+        if self.spin:
+            angular_accelerations(state, torque)
         if total is None:
             state.acc[:] = self.gravity
         else:

@@ -109,6 +109,10 @@ class Integrator(ABC):
     ``state.acc``. ``stability_limit`` is the largest omega * dt the scheme tolerates on
     an undamped oscillator, ``damping_limit`` the largest rate * dt on a particle damped at
     ``rate`` (a velocity-proportional force).
+
+    An integrator that can advance rotation (a scene's ``[rotation]``) implements
+    ``spin_before_forces`` and ``spin_after_forces``, the same scheme on ``state.omega``
+    from ``state.alpha``; one that leaves them out is refused for such a scene.
     """
 
     stability_limit: ClassVar[float] = 2.0
@@ -125,6 +129,24 @@ class Integrator(ABC):
     @abstractmethod
     def after_forces(self, state: ParticleState, dt: float) -> None:
         """The rest of the step, from the accelerations in ``state.acc``."""
+
+    def spin_before_forces(self, state: ParticleState, dt: float) -> None:
+        """``before_forces`` for the spins: leaves in ``state.omega`` the angular velocity
+        the forces see (called after ``before_forces``, with rotation only)."""
+        raise NotImplementedError(f"{type(self).__name__} does not integrate rotation")
+
+    def spin_after_forces(self, state: ParticleState, dt: float) -> None:
+        """``after_forces`` for the spins, from ``state.alpha`` (after ``after_forces``)."""
+        raise NotImplementedError(f"{type(self).__name__} does not integrate rotation")
+
+    @property
+    def integrates_rotation(self) -> bool:
+        """Whether this integrator implements the two spin methods."""
+        cls = type(self)
+        return (
+            cls.spin_before_forces is not Integrator.spin_before_forces
+            and cls.spin_after_forces is not Integrator.spin_after_forces
+        )
 
     def checkpoint_state(self) -> dict[str, Any]:
         """Scalars a checkpoint must keep (per-particle data belongs in state columns)."""

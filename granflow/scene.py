@@ -3,9 +3,9 @@
 A scene is nested tables: ``[scene]`` (name, seed, dt, steps, units, gravity), ``[hopper]``
 or ``[[walls.segments]]``, ``[walls]`` (model and its parameters), ``[particles]``,
 ``[forces.NAME]``, ``[integrator]``, ``[neighbours]``, ``[sources.NAME]``, ``[controllers.NAME]``,
-``[observers.NAME]`` and ``[stability]``. Core fields are checked here; plugin parameters
-are checked by the plugin manager against each plugin's signature. Every error names the
-dotted field and the value.
+``[observers.NAME]``, ``[rotation]`` and ``[stability]``. Core fields are checked here; plugin
+parameters are checked by the plugin manager against each plugin's signature. Every error
+names the dotted field and the value.
 """
 
 from __future__ import annotations
@@ -139,6 +139,8 @@ def _validate(data: dict[str, Any]) -> None:
     d0 = _validate_particles(data)
     _validate_hopper(data, d0)
     _validate_segments(data)
+    if "rotation" in data:  # the inertia of the bodies the mass law weighs
+        data["rotation"].setdefault("inertia", data["particles"]["mass_law"])
     neighbours = data["neighbours"]
     neighbours.setdefault("skin", 0.2 * d0)  # the skin scales with d0
     require(

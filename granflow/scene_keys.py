@@ -20,6 +20,7 @@ from .params import (
     text,
 )
 from .plugins import KINDS
+from .rotation import INERTIA
 
 UNITS = {
     "paper": "lengths in d0, masses in the mass of a d0 particle, time in s (g = 10)",
@@ -122,6 +123,14 @@ CORE: dict[str, dict[str, Param]] = {
             "contacts from which a group is worked in chunks by the threads",
             default=ABSENT,
             physics=False,
+        ),
+    },
+    "rotation": {
+        "inertia": Param(
+            one_of(*INERTIA),
+            "moment of inertia: disc (m r^2 / 2) or sphere (2 m r^2 / 5); the default "
+            "follows particles.mass_law",
+            default=ABSENT,
         ),
     },
     "stability": {

@@ -33,6 +33,7 @@ class ContactChunk(PairContacts):
         self.group, self.a, self.b = group, a, b
         self.history_columns = group.history_columns
         self.dt = group.dt
+        self.spin = group.spin
         self.real, self.complex = group.real, group.complex
         self.size = b - a
         self.keys = group.keys

@@ -1,0 +1,94 @@
+"""Rotation, when a scene asks for it with a ``[rotation]`` table: each disc's angular
+velocity omega (a scalar in 2D) and the torques of the tangential forces that turn it.
+
+``inertia = "disc"`` gives I = m r^2 / 2, ``"sphere"`` I = 2 m r^2 / 5; the default follows
+``particles.mass_law`` (the bodies whose mass it weighs). Without the table nothing of this
+exists: no angular arrays, no work in the step.
+
+The lever arm. A partner's spin is taken at the contact point, the middle of the overlap, at
+l = r - xi/2 from its centre: the torque on it is l F_t, the lever arm of LAMMPS's
+``pair_style granular`` (which granflow's export writes; ``pair gran/*`` uses r), and its
+share of the slip is l omega, so that v_t = (v_i - v_j).t + l_i omega_i + l_j omega_j.
+LAMMPS's granular takes r in the slip instead; one arm in both keeps the tangential force's
+power on a pair equal to F_t times the slip, so damping and friction only take energy away,
+and makes the two arms add up to the distance of the centres, so a pair's angular momentum,
+orbital plus spin, is conserved exactly. The same arm serves wall discs (which never spin)
+and exact line walls.
+
+The slip is added to ``vt`` by the contact groups as they fill their geometry
+(``add_slip``); the torques are summed onto the particles through a second incidence
+matrix of the group (``+1`` at both partners: the torque of a tangential force has the same
+sign on both), as ``torque_sums``, which the engine turns into angular accelerations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .state import ParticleState
+
+if TYPE_CHECKING:
+    from .contacts import ContactBatch
+
+INERTIA = {"disc": 0.5, "sphere": 0.4}  # I / (m r^2)
+
+
+@dataclass(frozen=True)
+class Rotation:
+    """A scene's ``[rotation]``: the shape whose moment of inertia the particles have."""
+
+    inertia: str
+
+    @property
+    def factor(self) -> float:
+        """I / (m r^2)."""
+        return INERTIA[self.inertia]
+
+    @classmethod
+    def of(cls, table: dict[str, Any] | None) -> Rotation | None:
+        """The rotation a scene's validated ``[rotation]`` table asks for (None: no table)."""
+        return None if table is None else cls(str(table["inertia"]))
+
+
+def _spin_at(c: ContactBatch, omega_all: np.ndarray, index: np.ndarray, d: np.ndarray) -> None:
+    """Add (d/2 - xi/2) omega_all[index] to ``c.vt``, in the group's work arrays."""
+    omega = omega_all.take(index, out=c.scratch("spin.omega", np.float64), mode="clip")
+    arm = np.subtract(d, c.xi, out=c.scratch("spin.arm"))
+    arm *= 0.5
+    np.multiply(arm, omega, out=arm)
+    np.add(c.vt, arm, out=c.vt)
+
+
+def add_slip(c: ContactBatch, omega_all: np.ndarray, two_sided: bool) -> None:
+    """Add the partners' spin to the tangential velocities ``c.vt``: l_i omega_i, and
+    l_j omega_j where ``two_sided`` (pairs; a line wall is at rest)."""
+    _spin_at(c, omega_all, c.i, c.d_i)
+    if two_sided:
+        _spin_at(c, omega_all, c.j, c.d_j)
+
+
+def torque_sums(c: ContactBatch) -> np.ndarray:
+    """Per free particle, sum F_t + i sum (xi/2) F_t over its contacts (complex, both
+    partners alike): its torque is r times the real part less the imaginary part."""
+    v = c.scratch("spin.sums", c.complex)
+    np.copyto(v.real, c.ft)
+    np.multiply(c.ft, c.xi, out=v.imag)
+    v.imag *= 0.5
+    assert c.spin_incidence is not None
+    return c.spin_incidence.sum(v)
+
+
+def angular_accelerations(state: ParticleState, sums: np.ndarray | None) -> None:
+    """``state.alpha`` = torque / I from the summed ``torque_sums`` of every group (None:
+    no contacts)."""
+    alpha = state.alpha
+    if sums is None:
+        alpha.fill(0.0)
+        return
+    np.multiply(state.diam, 0.5, out=alpha)
+    np.multiply(alpha, sums.real, out=alpha)
+    np.subtract(alpha, sums.imag, out=alpha)
+    np.multiply(alpha, state.inv_inertia, out=alpha)
