@@ -20,8 +20,11 @@ from granflow.record.reader import read_record
         ["sources.refill.every=50"],  # random insertions: the RNG state must be kept
         # extra integrator columns, a gate shut at the checkpoint (gear5 needs dt <= 1.1e-4)
         ['integrator.name="gear5"', "scene.dt=1e-4", "sources.outlet.opens_at=0.42"],
+        # spins (in the hash), with insertions and with gear5's spin columns
+        ['rotation.inertia="disc"', "sources.refill.every=50"],
+        ["rotation={}", 'integrator.name="gear5"', "scene.dt=1e-4"],
     ],
-    ids=["paper-model", "refill", "gear5-gate"],
+    ids=["paper-model", "refill", "gear5-gate", "rotation-refill", "rotation-gear5"],
 )
 def test_resume_matches_uninterrupted(overrides: list[str]) -> None:
     scene = granflow.load_scene("small_hopper", overrides)
