@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -317,3 +318,48 @@ def test_single_precision_spins_as_double_does() -> None:
         omega.append(sim.state.omega.copy())
     assert not np.array_equal(omega[0], omega[1])
     assert np.abs(omega[1] - omega[0]).max() < 1e-4 * np.ptp(omega[0])
+
+
+# -- state and records ---------------------------------------------------------------------
+def test_frames_carry_the_spin_where_the_run_rotates(tmp_path: Path) -> None:
+    """An ``omega`` field after the others in both frame encodings, equal to the state's
+    spins at the final frame; a run without rotation writes the frames it wrote before."""
+    from granflow_builtins.record_mcap import McapRecorder
+
+    from granflow.record.reader import read_record
+    from granflow.record.schema import FRAME_STRIDE, SPIN_FRAME_STRIDE
+
+    scene = granflow.load_scene("small_hopper", ["rotation={}"]).with_overrides(observers={})
+    recorders = [McapRecorder(file="p.mcap"), McapRecorder(file="j.mcap", frame_encoding="json")]
+    sim = granflow.Simulation(scene, observers=recorders, output_dir=tmp_path)
+    sim.run(4000)
+    sim.finish()
+    s = sim.state
+    order = np.argsort(s.ids[s.alive])
+    for name in ("p.mcap", "j.mcap"):
+        last = list(read_record(tmp_path / name).frames())[-1]
+        assert last.omega is not None and np.any(last.omega != 0)
+        np.testing.assert_array_equal(last.omega[np.argsort(last.ids)], s.omega[s.alive][order])
+    assert SPIN_FRAME_STRIDE == FRAME_STRIDE + 8
+    plain = granflow.load_scene("small_hopper").with_overrides(observers={})
+    sim = granflow.Simulation(plain, observers=[McapRecorder()], output_dir=tmp_path / "off")
+    sim.run(10)
+    sim.finish()
+    assert all(f.omega is None for f in read_record(tmp_path / "off" / "run.mcap").frames())
+
+
+def test_the_rerun_view_colours_by_spin() -> None:
+    """Clockwise dark, counter-clockwise bright, at rest between; a frame of a run without
+    rotation is at rest throughout."""
+    from granflow.record.colors import color_range, legend_labels, particle_colors
+    from granflow.record.model import Frame
+
+    ids, pos = np.arange(3), np.array([0j, 1 + 0j, 2 + 0j])
+    spinning = Frame(0, 0.0, ids, pos, np.zeros(3, complex), np.ones(3), np.array([-2.0, 0, 2]))
+    low, high = color_range(spinning, "spin")
+    assert (low, high) == (-2.0, 2.0)  # the 95th percentile of |omega|
+    brightness = particle_colors(spinning, "spin").astype(int).sum(axis=1)
+    assert brightness[0] < brightness[1] < brightness[2]
+    still = Frame(0, 0.0, ids, pos, np.zeros(3, complex), np.ones(3))
+    assert len({tuple(c) for c in particle_colors(still, "spin")}) == 1
+    assert "rad/s" in legend_labels(low, high, "spin", "paper")[0]

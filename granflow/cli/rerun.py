@@ -16,7 +16,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=str, help="the .rrd to write (default: RUN-converted.rrd beside it)"
     )
     parser.add_argument("--force", action="store_true", help="replace an existing --out")
-    parser.add_argument("--color-by", choices=["speed", "density"], default="speed")
+    parser.add_argument("--color-by", choices=["speed", "density", "spin"], default="speed")
 
 
 def handle(args: argparse.Namespace) -> int:

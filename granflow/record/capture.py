@@ -18,9 +18,11 @@ from .model import Frame, RunInfo, Statistics
 
 
 def frame_of(simulation: Any) -> Frame:
-    """The particles in play now: ids, positions, velocities, diameters."""
-    ids, pos, vel, diam = simulation.state.live()
-    return Frame(simulation.step, simulation.time, ids, pos, vel, diam)
+    """The particles in play now: ids, positions, velocities, diameters (and spins)."""
+    s = simulation.state
+    ids, pos, vel, diam = s.live()
+    omega = s.omega[s.alive] if s.spinning else None  # a copy, as live()'s are
+    return Frame(simulation.step, simulation.time, ids, pos, vel, diam, omega)
 
 
 def statistics_of(simulation: Any) -> Statistics:

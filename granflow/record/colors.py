@@ -1,5 +1,6 @@
-"""Particle colours: by speed on a robust scale or by local density, viridis-like, and the
-texts that name the ends of the scale. No recording format in here."""
+"""Particle colours: by speed on a robust scale, by local density or by spin (a run with
+rotation), viridis-like, and the texts that name the ends of the scale. No recording format
+in here."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from .model import Frame
 
-COLOR_MODES = ("speed", "density")
+COLOR_MODES = ("speed", "density", "spin")
 # Neighbours counted for the density colouring: centres closer than this many mean
 # diameters of the pair. In a hexagonal packing that is the first shell only (6).
 NEIGHBOUR_RANGE = 1.5
@@ -48,14 +49,24 @@ def neighbour_counts(
     return np.bincount(i[near], minlength=n) + np.bincount(j[near], minlength=n)
 
 
+def spin(frame: Frame) -> np.ndarray:
+    """The frame's angular velocities: zero where its run has no rotation."""
+    return np.zeros(len(frame.ids)) if frame.omega is None else np.asarray(frame.omega)
+
+
 def color_range(
     frame: Frame, color_by: str = "speed", speed_scale: float | None = None
 ) -> tuple[float, float]:
     """The values at the dark and the bright end of the colour scale for ``frame``: for
     speed the 5th and 95th percentiles of its speeds (or 0 and ``speed_scale`` when given),
-    for density 0 and 6 neighbours."""
+    for density 0 and 6 neighbours, for spin -s and s, s the 95th percentile of |omega|
+    (clockwise dark, counter-clockwise bright)."""
     if color_by == "density":
         return 0.0, DENSITY_FULL
+    if color_by == "spin":
+        omega = np.abs(spin(frame))
+        s = float(np.percentile(omega, SPEED_PERCENTILES[1])) if len(omega) else 0.0
+        return -s, s
     if color_by != "speed":
         raise ValueError(f"color_by must be one of {COLOR_MODES}, got {color_by!r}")
     if speed_scale is not None:
@@ -74,6 +85,8 @@ def particle_colors(
     low, high = color_range(frame, color_by, speed_scale)
     if color_by == "speed":
         values = np.abs(np.asarray(frame.vel))
+    elif color_by == "spin":
+        values = spin(frame)
     else:
         values = neighbour_counts(frame.pos, frame.diam)
     span = high - low
@@ -86,6 +99,8 @@ def legend_labels(
     """The texts at the bright (top) and the dark (bottom) end of the colour bar."""
     if color_by == "density":
         return [f"{high:g} neighbours", f"{low:g} neighbours"]
+    if color_by == "spin":
+        return [f"omega {high:.3g} rad/s", f"omega {low:.3g} rad/s"]
     unit = "m/s" if units == "si" else "d0/s"
     if fixed:
         return [f"|v| {high:.3g} {unit}", f"|v| {low:.3g} {unit}"]

@@ -13,7 +13,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Frame:
-    """The particles in play at one step: ids, positions, velocities and diameters."""
+    """The particles in play at one step: ids, positions, velocities and diameters, and
+    their angular velocities in a run with rotation (None without)."""
 
     step: int
     t: float
@@ -21,6 +22,7 @@ class Frame:
     pos: np.ndarray  # complex, x + iy
     vel: np.ndarray  # complex
     diam: np.ndarray
+    omega: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

@@ -137,6 +137,9 @@ class RunRecord:
                 pos=points["x"] + 1j * points["y"],
                 vel=points["vx"] + 1j * points["vy"],
                 diam=np.array(points["diameter"], float),
+                omega=np.array(points["omega"], float)
+                if "omega" in (points.dtype.names or ())
+                else None,
             )
 
     def events(self, types: str | tuple[str, ...] | None = None) -> Iterator[dict[str, Any]]:

@@ -6,10 +6,11 @@ time in nanoseconds, its sequence number the step modulo 2**32):
 
 - ``/granflow/particles``: ``foxglove.PointCloud`` frames, one per ``frames_every`` steps;
   packed little-endian points with fields ``x, y, z`` (float64, z = 0), ``vx, vy``,
-  ``diameter`` (float64) and ``id`` (uint32). Protobuf by default, with the published
-  Foxglove schema (``foxglove-schemas-protobuf``) as the schema's FileDescriptorSet, which is
-  what Rerun's MCAP import and Foxglove read; the foxglove JSON form (``jsonschema``/``json``,
-  data in base64) on request.
+  ``diameter`` (float64) and ``id`` (uint32), and ``omega`` (float64, the angular velocity,
+  counter-clockwise > 0) after them where the run has rotation. Protobuf by default, with
+  the published Foxglove schema (``foxglove-schemas-protobuf``) as the schema's
+  FileDescriptorSet, which is what Rerun's MCAP import and Foxglove read; the foxglove JSON
+  form (``jsonschema``/``json``, data in base64) on request.
 - ``/granflow/walls``: the fixed wall discs, once, as a ``foxglove.PointCloud`` (x, y, z,
   diameter).
 - ``/granflow/wall_segments``: the line walls (tag, a, b, friction), JSON, at the start and
@@ -65,6 +66,8 @@ FRAME_FIELDS: PointFields = (
     ("id", 48, _U32),
 )
 FRAME_STRIDE = 52
+SPIN_FRAME_FIELDS: PointFields = (*FRAME_FIELDS, ("omega", 52, _F64))  # a run with rotation
+SPIN_FRAME_STRIDE = 60
 WALL_FIELDS: PointFields = (
     ("x", 0, _F64),
     ("y", 8, _F64),

@@ -37,6 +37,8 @@ from .schema import (
     POINT_CLOUD_DESCRIPTOR,
     POINT_CLOUD_JSON_SCHEMA,
     SEGMENTS_SCHEMA,
+    SPIN_FRAME_FIELDS,
+    SPIN_FRAME_STRIDE,
     STATS_SCHEMA,
     TOPIC_EVENTS,
     TOPIC_MEASUREMENTS,
@@ -207,19 +209,20 @@ class RecordWriter:
         """One particle frame as a ``foxglove.PointCloud``."""
         if len(frame.ids) and int(frame.ids.max()) >= 2**32:
             raise ValueError("particle ids beyond 2**32 do not fit the frame's uint32 id field")
-        data = pack_points(
-            {
-                "x": frame.pos.real,
-                "y": frame.pos.imag,
-                "vx": frame.vel.real,
-                "vy": frame.vel.imag,
-                "diameter": frame.diam,
-                "id": frame.ids,
-            },
-            FRAME_FIELDS,
-            FRAME_STRIDE,
-        )
-        msg = encode_point_cloud(frame.t, data, FRAME_FIELDS, FRAME_STRIDE, self.frame_encoding)
+        columns = {
+            "x": frame.pos.real,
+            "y": frame.pos.imag,
+            "vx": frame.vel.real,
+            "vy": frame.vel.imag,
+            "diameter": frame.diam,
+            "id": frame.ids,
+        }
+        fields, stride = FRAME_FIELDS, FRAME_STRIDE
+        if frame.omega is not None:
+            columns["omega"] = frame.omega
+            fields, stride = SPIN_FRAME_FIELDS, SPIN_FRAME_STRIDE
+        data = pack_points(columns, fields, stride)
+        msg = encode_point_cloud(frame.t, data, fields, stride, self.frame_encoding)
         self._message(TOPIC_PARTICLES, frame.step, frame.t, msg)
 
     def write_event(self, event: dict[str, Any]) -> None:

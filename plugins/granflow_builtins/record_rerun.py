@@ -32,15 +32,17 @@ class RerunRecorder(LiveRecorder):
     event, to ``file`` in the run's output folder (nothing is written without one).
 
     Particles are coloured by ``color_by``: "speed" (from the 5th to the 95th percentile of
-    the frame's speeds, or from 0 to ``speed_scale`` when given) or "density" (how many
-    particles have their centre within 1.5 mean pair diameters, over 6: the first shell of
-    a hexagonal packing). The statistics are those of the MCAP record, ``outflow_rate``
-    included. With ``stream_to`` (a viewer's gRPC URL, ``rerun+http://HOST:PORT/proxy``)
-    the same data also goes to that viewer; one that is closed or never connects costs the
-    run nothing. The file is readable while the run goes on and complete once the run has
-    ended; a write the disk refuses ends the run with an OSError naming the file. Nothing
-    runs on the steps between two of its trigger steps. A resumed run's recorder starts a new
-    recording, carrying nothing from the checkpoint, at the resume step.
+    the frame's speeds, or from 0 to ``speed_scale`` when given), "density" (how many
+    particles have their centre within 1.5 mean pair diameters, over 6: the first shell of a
+    hexagonal packing) or "spin" (the angular velocity, from minus to plus its 95th
+    percentile in magnitude; zero everywhere in a run without rotation). The statistics are
+    those of the MCAP record, ``outflow_rate`` included. With ``stream_to`` (a viewer's gRPC
+    URL, ``rerun+http://HOST:PORT/proxy``) the same data also goes to that viewer; one that
+    is closed or never connects costs the run nothing. The file is readable while the run
+    goes on and complete once the run has ended; a write the disk refuses ends the run with
+    an OSError naming the file. Nothing runs on the steps between two of its trigger steps.
+    A resumed run's recorder starts a new recording, carrying nothing from the checkpoint,
+    at the resume step.
     """
 
     @declare(
