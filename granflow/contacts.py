@@ -71,7 +71,11 @@ class ContactBatch(ABC):
       dtype of every per-contact field and of ``scratch``'s arrays.
 
     With ``spin`` (a scene with rotation, ``granflow.rotation``) ``vt`` includes the
-    partners' spin at the contact point, and ``spin_incidence`` sums the torques.
+    partners' spin at the contact point, ``omega_i`` and ``omega_j`` are the partners'
+    angular velocities (a wall's is 0) and ``spin_incidence`` sums the torques; with
+    ``rolling`` as well (a law that declares ``rolling``), ``tr`` is a third accumulator, of
+    torques on i (-tr on its partner), summed through ``rolling_incidence``. ``flat`` says
+    that the partners are flat lines (``d_j`` is then a nominal d0, no radius of curvature).
 
     The fields are refilled in place every step (work arrays of the list's length, made at
     each rebuild), so a law or observer that keeps one beyond the step must copy it; a law
@@ -81,10 +85,12 @@ class ContactBatch(ABC):
     ``list_arrays`` and ``restore_list`` for checkpoints) and fills the fields (``update``).
     """
 
-    # filled by ``update`` (the other fields are set from the start)
+    # filled by ``update`` (the other fields are set from the start; the spins with spin)
     n: np.ndarray
     vn: np.ndarray
     vt: np.ndarray
+    omega_i: np.ndarray
+    omega_j: np.ndarray
 
     def __init__(
         self,
@@ -92,10 +98,12 @@ class ContactBatch(ABC):
         dt: float,
         dtype: str = "float64",
         spin: bool = False,
+        rolling: bool = False,
     ) -> None:
         self.history_columns = history_columns
         self.dt = dt
         self.spin = spin
+        self.rolling = rolling
         self.real = np.dtype(dtype).type
         self.complex = np.result_type(self.real, np.complex64).type
         self.history: dict[str, np.ndarray] = {}
@@ -114,6 +122,7 @@ class ContactBatch(ABC):
         self.touch = np.empty(0, bool)
         self.incidence = Incidence(np.empty(0, np.intp), None, 0, self.complex)
         self.spin_incidence: Incidence | None = None
+        self.rolling_incidence: Incidence | None = None
         for name in self.history_columns:
             self.history[name] = empty
         self.size = 0
@@ -156,6 +165,8 @@ class ContactBatch(ABC):
         self.incidence = Incidence(rows_i, rows_j, n_free, self.complex)
         if self.spin:
             self.spin_incidence = Incidence(rows_i, rows_j, n_free, self.complex, reaction=1.0)
+        if self.rolling:
+            self.rolling_incidence = Incidence(rows_i, rows_j, n_free, self.real)
 
     def _carry_history(self, keys: np.ndarray) -> None:
         """History columns for the new list: old values where a pair key survives, else 0.
@@ -185,15 +196,20 @@ class ContactBatch(ABC):
 
     fn = Accumulator()  # the normal forces (repulsive > 0), added into in place
     ft = Accumulator()  # the tangential forces (along t), added into in place
+    tr = Accumulator()  # the rolling torques on i, with a rolling law only
+    flat: ClassVar[bool] = False  # partners are flat lines
 
-    def _hold(self, fn: np.ndarray, ft: np.ndarray) -> None:
-        """Take ``fn`` and ``ft`` as this batch's accumulators."""
+    def _hold(self, fn: np.ndarray, ft: np.ndarray, tr: np.ndarray | None = None) -> None:
+        """Take ``fn``, ``ft`` (and ``tr``, with ``rolling``) as this batch's accumulators."""
         self.__dict__["fn"], self.__dict__["ft"] = fn, ft
+        if tr is not None:
+            self.__dict__["tr"] = tr
 
     def _fresh_work(self) -> None:
         """New work arrays for a list of a new length, the accumulators among them."""
         self._work: dict[tuple[str, type], np.ndarray] = {}
-        self._hold(self.scratch("core.fn"), self.scratch("core.ft"))
+        tr = self.scratch("core.tr") if self.rolling else None
+        self._hold(self.scratch("core.fn"), self.scratch("core.ft"), tr)
 
     def scratch(self, name: str, dtype: type | None = None) -> np.ndarray:
         """A work array of the list's length (of the group's ``real`` dtype unless said), the
@@ -232,6 +248,8 @@ class ContactBatch(ABC):
         """Reset the accumulators and forget the fields derived on demand."""
         self.fn.fill(0.0)
         self.ft.fill(0.0)
+        if self.rolling:
+            self.tr.fill(0.0)
         self._m_touch: np.ndarray | None = None
         self._touch_t: np.ndarray | None = None
 
@@ -281,8 +299,9 @@ class PairContacts(ContactBatch):
         dt: float,
         dtype: str = "float64",
         spin: bool = False,
+        rolling: bool = False,
     ) -> None:
-        super().__init__(history, dt, dtype, spin)
+        super().__init__(history, dt, dtype, spin, rolling)
         w = state.n_walls
         self._wall_pos = state.pos_all[:w].copy()
         self._wall_dmax = float(state.diam_all[:w].max()) if w else 0.0
@@ -398,12 +417,17 @@ class PairContacts(ContactBatch):
         self.touch = self.scratch("core.touch", np.bool_)
         rel = self.scratch("core.rel", c)
         self.vn, self.vt = rel.real, rel.imag
+        if self.spin:
+            self.omega_i = self.scratch("spin.omega_i", np.float64)
+            self.omega_j = self.scratch("spin.omega_j", np.float64)
         self._m_touch = self._touch_t = None
 
 
 class LineContacts(ContactBatch):
     """Free particle against an exact wall segment: the partner is a virtual disc of
     diameter d0 and infinite mass at the contact point."""
+
+    flat = True
 
     def __init__(
         self,
@@ -415,8 +439,9 @@ class LineContacts(ContactBatch):
         dt: float,
         dtype: str = "float64",
         spin: bool = False,
+        rolling: bool = False,
     ) -> None:
-        super().__init__(history, dt, dtype, spin)
+        super().__init__(history, dt, dtype, spin, rolling)
         self.set_segments(a, b, friction)
         self.d0 = d0
 

@@ -51,11 +51,21 @@ class Engine:
         self.precision = str(numerics.get("dtype", "float64"))
         self.rotation = Rotation.of(scene.data.get("rotation"))
         self.spin = self.rotation is not None
+        self.rolling = any(law.rolling for law in self.force_laws)
+        if self.rolling and not self.spin:
+            law = next(type(law).__name__ for law in self.force_laws if law.rolling)
+            raise SceneError("rotation", None, f"{law} applies rolling torques: needs [rotation]")
         if self.rotation is not None:
             self.state.spin(self.rotation.factor)
         walls = system.walls
         self.pairs = PairContacts(
-            self.state, walls.disc_friction, self._history, self.dt, self.precision, self.spin
+            self.state,
+            walls.disc_friction,
+            self._history,
+            self.dt,
+            self.precision,
+            self.spin,
+            self.rolling,
         )
         self.lines: LineContacts | None = None
         self._line_segments: dict[str, Segments] = {}
@@ -97,7 +107,15 @@ class Engine:
             )
             if self.lines is None:
                 self.lines = LineContacts(
-                    a, b, f, self.d0, self._history, self.dt, self.precision, self.spin
+                    a,
+                    b,
+                    f,
+                    self.d0,
+                    self._history,
+                    self.dt,
+                    self.precision,
+                    self.spin,
+                    self.rolling,
                 )
             else:
                 self.lines.set_segments(a, b, f)

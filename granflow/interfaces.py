@@ -46,11 +46,17 @@ class ForceLaw(ABC):
     it away (a dashpot, friction): the in-run energy check (``granflow.energy``) assumes it of
     every law, and is off, with a warning, in a scene with a law that does not say so (an
     attraction gives energy to the particles it pulls together).
+
+    ``rolling`` says that the law adds rolling torques, on i, into ``contacts.tr`` (the
+    reaction goes to the partner), reading the partners' spins ``contacts.omega_i`` and
+    ``omega_j``: it needs a scene with ``[rotation]``, and the groups keep ``tr`` only when
+    some law says so.
     """
 
     phase: str = "normal"  # the class's, or an instance's own where a parameter sets it
     history: ClassVar[tuple[str, ...]] = ()
     passive: ClassVar[bool] = False
+    rolling: ClassVar[bool] = False
 
     @abstractmethod
     def add_forces(self, contacts: ContactBatch) -> None:

@@ -53,9 +53,8 @@ class Rotation:
         return None if table is None else cls(str(table["inertia"]))
 
 
-def _spin_at(c: ContactBatch, omega_all: np.ndarray, index: np.ndarray, d: np.ndarray) -> None:
-    """Add (d/2 - xi/2) omega_all[index] to ``c.vt``, in the group's work arrays."""
-    omega = omega_all.take(index, out=c.scratch("spin.omega", np.float64), mode="clip")
+def _spin_at(c: ContactBatch, omega: np.ndarray, d: np.ndarray) -> None:
+    """Add (d/2 - xi/2) omega to ``c.vt``, in the group's work arrays."""
     arm = np.subtract(d, c.xi, out=c.scratch("spin.arm"))
     arm *= 0.5
     np.multiply(arm, omega, out=arm)
@@ -63,22 +62,33 @@ def _spin_at(c: ContactBatch, omega_all: np.ndarray, index: np.ndarray, d: np.nd
 
 
 def add_slip(c: ContactBatch, omega_all: np.ndarray, two_sided: bool) -> None:
-    """Add the partners' spin to the tangential velocities ``c.vt``: l_i omega_i, and
-    l_j omega_j where ``two_sided`` (pairs; a line wall is at rest)."""
-    _spin_at(c, omega_all, c.i, c.d_i)
+    """Gather the partners' spins into ``c.omega_i`` and ``c.omega_j`` and add them to the
+    tangential velocities ``c.vt``: l_i omega_i, and l_j omega_j where ``two_sided``
+    (pairs; a line wall is at rest, its ``omega_j`` 0)."""
+    c.omega_i = c.scratch("spin.omega_i", np.float64)
+    omega_all.take(c.i, out=c.omega_i, mode="clip")
+    _spin_at(c, c.omega_i, c.d_i)
+    c.omega_j = c.scratch("spin.omega_j", np.float64)
     if two_sided:
-        _spin_at(c, omega_all, c.j, c.d_j)
+        omega_all.take(c.j, out=c.omega_j, mode="clip")
+        _spin_at(c, c.omega_j, c.d_j)
+    else:
+        c.omega_j.fill(0.0)
 
 
 def torque_sums(c: ContactBatch) -> np.ndarray:
-    """Per free particle, sum F_t + i sum (xi/2) F_t over its contacts (complex, both
-    partners alike): its torque is r times the real part less the imaginary part."""
+    """Per free particle, sum F_t + i sum ((xi/2) F_t - T_r) over its contacts (complex;
+    the tangential forces' parts alike for both partners, a rolling torque T_r of ``c.tr``
+    less its reaction): its torque is r times the real part less the imaginary part."""
     v = c.scratch("spin.sums", c.complex)
     np.copyto(v.real, c.ft)
     np.multiply(c.ft, c.xi, out=v.imag)
     v.imag *= 0.5
     assert c.spin_incidence is not None
-    return c.spin_incidence.sum(v)
+    sums = c.spin_incidence.sum(v)
+    if c.rolling_incidence is not None:
+        sums.imag -= c.rolling_incidence.sum(c.tr)
+    return sums
 
 
 def angular_accelerations(state: ParticleState, sums: np.ndarray | None) -> None:

@@ -39,7 +39,8 @@ class ContactChunk(PairContacts):
         self.keys = group.keys
         self.history = {name: col[a:b] for name, col in group.history.items()}
         self.friction = None if group.friction is None else group.friction[a:b]
-        self._hold(group.fn[a:b], group.ft[a:b])
+        self.rolling = group.rolling
+        self._hold(group.fn[a:b], group.ft[a:b], group.tr[a:b] if group.rolling else None)
         for name in group.chunk_fields:
             setattr(self, name, getattr(group, name)[a:b])
 

@@ -249,9 +249,13 @@ def angular_momentum(state: Any) -> tuple[float, float]:
     return float(orbital.sum() + spin.sum()), float(np.abs(orbital).sum() + np.abs(spin).sum())
 
 
-def cluster(integrator: str = "velocity_verlet", **numerics: Any) -> granflow.Simulation:
+def cluster(
+    integrator: str = "velocity_verlet", rolling: bool = False, **numerics: Any
+) -> granflow.Simulation:
     """16 discs of three sizes, spinning and thrown together with friction (viscous and
-    Cundall) and damping, no gravity and no walls: they collide many times in 4000 steps."""
+    Cundall), damping (and rolling resistance), no gravity and no walls: they collide many
+    times in 4000 steps."""
+    resistance = {"rolling_resistance": {"mu_r": 0.1, "gamma_r": 50.0}} if rolling else {}
     rng = np.random.default_rng(7)
     k = np.arange(16)
     pos = np.column_stack((1.6 * (k % 4), 1.6 * (k // 4))) + rng.uniform(-0.1, 0.1, (16, 2))
@@ -269,6 +273,7 @@ def cluster(integrator: str = "velocity_verlet", **numerics: Any) -> granflow.Si
                 "normal_dashpot": {"gamma": 100.0},
                 "viscous_shear": {"gamma_s": 100.0},
                 "cundall": {"k_s": 1e4, "mu": 0.5},
+                **resistance,
             },
             "integrator": {"name": integrator},
             "numerics": numerics,
@@ -279,13 +284,15 @@ def cluster(integrator: str = "velocity_verlet", **numerics: Any) -> granflow.Si
     return sim
 
 
+@pytest.mark.parametrize("rolling", [False, True], ids=["sliding", "rolling"])
 @pytest.mark.parametrize("integrator", ["velocity_verlet", "semi_implicit_euler"])
-def test_a_free_cluster_conserves_its_angular_momentum(integrator: str) -> None:
+def test_a_free_cluster_conserves_its_angular_momentum(integrator: str, rolling: bool) -> None:
     """Total angular momentum, orbital plus spin, is conserved to rounding, because the two
     lever arms r_i - xi/2 and r_j - xi/2 add up to the distance of the centres (with r
-    alone it would drift by xi F_t per contact). Both schemes kick with forces at one set of
-    positions, so the step keeps it exactly. Tolerance 1e-12 of the terms' magnitudes."""
-    sim = cluster(integrator)
+    alone it would drift by xi F_t per contact), and a rolling torque's reaction is its
+    opposite. Both schemes kick with forces at one set of positions, so the step keeps it
+    exactly. Tolerance 1e-12 of the terms' magnitudes."""
+    sim = cluster(integrator, rolling)
     before, scale = angular_momentum(sim.state)
     touches = 0
     for _ in range(40):
@@ -363,3 +370,56 @@ def test_the_rerun_view_colours_by_spin() -> None:
     still = Frame(0, 0.0, ids, pos, np.zeros(3, complex), np.ones(3))
     assert len({tuple(c) for c in particle_colors(still, "spin")}) == 1
     assert "rad/s" in legend_labels(low, high, "spin", "paper")[0]
+
+
+# -- rolling resistance --------------------------------------------------------------------
+def rolling_on_a_floor(v0: float, mu_r: float, inertia: str) -> granflow.Simulation:
+    """A disc rolling at ``v0`` (its spin matched) on a flat frictional line wall, resting
+    at its static Hertz overlap, with a constant rolling torque ``mu_r`` R |F_n|."""
+    xi = (G / Y) ** (2 / 3)
+    sim = simulation(
+        {
+            "scene": {"name": "floor", "dt": 1e-4, "steps": 1},
+            "walls": {"model": "line_wall", "segments": [{"a": [-50, 0], "b": [50, 0]}]},
+            "particles": {
+                "positions": [[0.0, R - xi]],
+                "velocities": [[v0, 0.0]],
+                "start_overlap": 1e-3,
+            },
+            "forces": {
+                "hertz": {"Y": Y},
+                "normal_dashpot": {"gamma": 200.0},
+                "viscous_shear": {"gamma_s": 100.0},
+                "cundall": {"k_s": 1e4, "mu": 0.5},
+                "rolling_resistance": {"mu_r": mu_r},
+            },
+            "rotation": {"inertia": inertia},
+        }
+    )
+    sim.state.omega[:] = -v0 / (R - 0.5 * xi)
+    return sim
+
+
+@pytest.mark.parametrize("inertia", ["disc", "sphere"])
+def test_a_disc_rolling_on_a_floor_stops_where_the_constant_torque_says(inertia: str) -> None:
+    """Rolling without slipping against T = mu_r r m g decelerates at
+    a = mu_r r g / (l (1 + I / (m l^2))), l = r - xi/2 the arm at the static overlap, so it
+    stops after v0^2 / (2 a) (3 v0^2 / (4 mu_r g) for a disc) and stays. Tolerance 2e-4:
+    the start's settling and the stop's last steps (measured: 6e-5)."""
+    v0, mu_r = 1.0, 0.1
+    sim = rolling_on_a_floor(v0, mu_r, inertia)
+    lever = arm(0.0)
+    a = mu_r * R * G / (lever * (1 + INERTIA[inertia] * (R / lever) ** 2))
+    sim.run(int(1.5 * v0 / a / 1e-4))  # half as long again as it rolls
+    assert sim.state.pos[0].real == pytest.approx(v0**2 / (2 * a), rel=2e-4)
+    assert abs(sim.state.vel[0]) < 1e-4 * v0 and abs(sim.state.omega[0]) < 1e-3  # at rest
+
+
+def test_rolling_resistance_needs_rotation_and_is_off_unless_listed() -> None:
+    data = rolling_on_a_floor(1.0, 0.1, "disc").scene.to_dict()
+    del data["rotation"]
+    with pytest.raises(SceneError, match="rotation = None: RollingResistance"):
+        simulation(data)
+    plain = simulation(granflow.load_scene("two_discs", ["rotation={}"]).to_dict())
+    assert not plain.engine.rolling and "tr" not in vars(plain.engine.pairs)
+    assert plain.engine.pairs.rolling_incidence is None

@@ -7,7 +7,7 @@ from typing import Any
 
 from granflow import hookimpl
 
-from . import controllers, forces, integrators, measure, observers, sources, walls
+from . import controllers, forces, integrators, measure, observers, rolling, sources, walls
 
 
 @hookimpl
@@ -18,6 +18,7 @@ def granflow_force_laws() -> dict[str, type]:
         "normal_dashpot": forces.NormalDashpot,
         "viscous_shear": forces.ViscousShear,
         "cundall": forces.Cundall,
+        "rolling_resistance": rolling.RollingResistance,
     }
 
 
