@@ -5,15 +5,16 @@ velocity omega (a scalar in 2D) and the torques of the tangential forces that tu
 ``particles.mass_law`` (the bodies whose mass it weighs). Without the table nothing of this
 exists: no angular arrays, no work in the step.
 
-The lever arm. A partner's spin is taken at the contact point, the middle of the overlap, at
-l = r - xi/2 from its centre: the torque on it is l F_t, the lever arm of LAMMPS's
-``pair_style granular`` (which granflow's export writes; ``pair gran/*`` uses r), and its
-share of the slip is l omega, so that v_t = (v_i - v_j).t + l_i omega_i + l_j omega_j.
-LAMMPS's granular takes r in the slip instead; one arm in both keeps the tangential force's
-power on a pair equal to F_t times the slip, so damping and friction only take energy away,
-and makes the two arms add up to the distance of the centres, so a pair's angular momentum,
-orbital plus spin, is conserved exactly. The same arm serves wall discs (which never spin)
-and exact line walls.
+The lever arms are those of LAMMPS's ``pair_style granular``, which granflow's export
+writes (``pair gran/*`` uses r for both): a tangential force F_t turns each partner with
+the torque l F_t, l = r - xi/2 the distance from its centre to the middle of the overlap,
+and the slip adds each partner's spin at its radius, v_t = (v_i - v_j).t + r_i omega_i +
+r_j omega_j. The two torque arms add up to the distance of the centres, so a pair's angular
+momentum, orbital plus spin, is conserved exactly; the slip's arms make an exported run
+follow LAMMPS's to rounding. The price, LAMMPS's too, is that F_t's power on the pair is
+F_t (v_t - (xi/2) (omega_i + omega_j)) rather than F_t v_t: a share xi / (2 r) (1e-3 at the
+paper's overlaps) of the spins' part is not counted as the friction's. The same arms serve
+wall discs (which never spin) and exact line walls.
 
 The slip is added to ``vt`` by the contact groups as they fill their geometry
 (``add_slip``); the torques are summed onto the particles through a second incidence
@@ -54,16 +55,15 @@ class Rotation:
 
 
 def _spin_at(c: ContactBatch, omega: np.ndarray, d: np.ndarray) -> None:
-    """Add (d/2 - xi/2) omega to ``c.vt``, in the group's work arrays."""
-    arm = np.subtract(d, c.xi, out=c.scratch("spin.arm"))
-    arm *= 0.5
-    np.multiply(arm, omega, out=arm)
-    np.add(c.vt, arm, out=c.vt)
+    """Add (d/2) omega to ``c.vt``, in the group's work arrays."""
+    slip = np.multiply(d, omega, out=c.scratch("spin.slip"))
+    slip *= 0.5
+    np.add(c.vt, slip, out=c.vt)
 
 
 def add_slip(c: ContactBatch, omega_all: np.ndarray, two_sided: bool) -> None:
     """Gather the partners' spins into ``c.omega_i`` and ``c.omega_j`` and add them to the
-    tangential velocities ``c.vt``: l_i omega_i, and l_j omega_j where ``two_sided``
+    tangential velocities ``c.vt``: r_i omega_i, and r_j omega_j where ``two_sided``
     (pairs; a line wall is at rest, its ``omega_j`` 0)."""
     c.omega_i = c.scratch("spin.omega_i", np.float64)
     omega_all.take(c.i, out=c.omega_i, mode="clip")

@@ -1,8 +1,9 @@
 """Rotation ([rotation]) against closed forms and conservation laws, and off by default.
 
-Units are the paper's (d0 = 1, the mass of a d0 particle = 1, time in s, g = 10). The lever
-arm of a contact is l = r - xi/2 (``granflow.rotation``); where a closed form is sensitive to
-it at the tolerance asked, it is written with l, the static Hertz overlap giving xi.
+Units are the paper's (d0 = 1, the mass of a d0 particle = 1, time in s, g = 10). As in
+LAMMPS's pair granular (``granflow.rotation``), a torque's lever arm is l = r - xi/2 and the
+slip takes the spin at r; where a closed form is sensitive to the difference at the
+tolerance asked, it is written with both, the static Hertz overlap giving xi.
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ def roll(theta_deg: float, mu: float, integrator: str = "velocity_verlet", inert
 
 
 def arm(theta_deg: float) -> float:
-    """The lever arm r - xi/2 at the static overlap on the incline."""
+    """The torque's lever arm r - xi/2 at the static overlap on the incline."""
     return R - 0.5 * (G * math.cos(math.radians(theta_deg)) / Y) ** (2 / 3)
 
 
@@ -148,12 +149,13 @@ def arm(theta_deg: float) -> float:
 def test_a_disc_rolls_down_an_incline_at_g_sin_theta_over_1_plus_i_over_m_r2(
     integrator: str, inertia: str
 ) -> None:
-    """a = g sin(theta) / (1 + I / (m l^2)) while it rolls (the arm l is shorter than r by
-    xi/2 = 2e-4 r, which moves a by 3e-4: the tolerance, 5e-5, sees it). The fit's own
+    """a = g sin(theta) / (1 + I / (m r l)) while it rolls, the contact point at rest
+    (r omega = -v) and the friction turning it with the arm l (shorter than r by
+    xi/2 = 2e-4 r, which moves a by 1.5e-4: the tolerance, 5e-5, sees it). The fit's own
     error is below 1e-5: the Cundall spring's oscillation is damped by the viscous shear."""
     theta = 20.0
     a, _, slip = roll(theta, 0.5, integrator, inertia)
-    factor = INERTIA[inertia] * (R / arm(theta)) ** 2  # I / (m l^2)
+    factor = INERTIA[inertia] * R / arm(theta)  # I / (m r l)
     assert a == pytest.approx(G * math.sin(math.radians(theta)) / (1 + factor), rel=5e-5)
     assert np.max(np.abs(slip)) < 2e-3  # rolling: the contact point stays (the spring's give)
 
@@ -165,7 +167,7 @@ def test_it_slips_when_tan_theta_passes_mu_times_1_plus_m_r2_over_i() -> None:
     mu = 0.2
     below = math.degrees(math.atan(0.9 * 3 * mu))
     a, _, slip = roll(below, mu)
-    factor = 0.5 * (R / arm(below)) ** 2
+    factor = 0.5 * R / arm(below)
     assert a == pytest.approx(G * math.sin(math.radians(below)) / (1 + factor), rel=5e-5)
     assert np.max(np.abs(slip)) < 2e-3
     above = math.degrees(math.atan(1.1 * 3 * mu))
@@ -396,20 +398,19 @@ def rolling_on_a_floor(v0: float, mu_r: float, inertia: str) -> granflow.Simulat
             "rotation": {"inertia": inertia},
         }
     )
-    sim.state.omega[:] = -v0 / (R - 0.5 * xi)
+    sim.state.omega[:] = -v0 / R
     return sim
 
 
 @pytest.mark.parametrize("inertia", ["disc", "sphere"])
 def test_a_disc_rolling_on_a_floor_stops_where_the_constant_torque_says(inertia: str) -> None:
-    """Rolling without slipping against T = mu_r r m g decelerates at
-    a = mu_r r g / (l (1 + I / (m l^2))), l = r - xi/2 the arm at the static overlap, so it
-    stops after v0^2 / (2 a) (3 v0^2 / (4 mu_r g) for a disc) and stays. Tolerance 2e-4:
-    the start's settling and the stop's last steps (measured: 6e-5)."""
+    """Rolling without slipping (r omega = -v) against T = mu_r r m g decelerates at
+    a = mu_r r g / (l + I / (m r)), l = r - xi/2 the friction's arm at the static overlap, so
+    it stops after v0^2 / (2 a) (3 v0^2 / (4 mu_r g) for a disc) and stays. Tolerance 2e-4:
+    the start's settling and the stop's last steps."""
     v0, mu_r = 1.0, 0.1
     sim = rolling_on_a_floor(v0, mu_r, inertia)
-    lever = arm(0.0)
-    a = mu_r * R * G / (lever * (1 + INERTIA[inertia] * (R / lever) ** 2))
+    a = mu_r * R * G / (arm(0.0) + INERTIA[inertia] * R)
     sim.run(int(1.5 * v0 / a / 1e-4))  # half as long again as it rolls
     assert sim.state.pos[0].real == pytest.approx(v0**2 / (2 * a), rel=2e-4)
     assert abs(sim.state.vel[0]) < 1e-4 * v0 and abs(sim.state.omega[0]) < 1e-3  # at rest
