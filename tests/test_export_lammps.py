@@ -242,6 +242,27 @@ def test_export_mid_run_keeps_ids_and_velocities(small_hopper, tmp_path):
         assert run_lammps(info.script)["left"] == sim.state.n_alive
 
 
+@pytest.mark.parametrize("inertia", ["disc", "sphere"])
+def test_rotation_exports_as_nve_sphere_with_the_spins(small_hopper, tmp_path, inertia):
+    """fix nve/sphere (disc: I = m r^2 / 2, as granflow's disc inertia) and each free
+    particle's omega as the last of its velocities."""
+    sim = granflow.Simulation(small_hopper.with_overrides(rotation={"inertia": inertia}))
+    sim.run(4000)
+    assert np.any(sim.state.omega != 0)
+    info = export_lammps(Exportable.of(sim), tmp_path, steps=100)
+    script = info.script.read_text().splitlines()
+    expected = "fix integrate free nve/sphere" + (" disc" if inertia == "disc" else "")
+    assert expected in script and "fix integrate free nve" not in script
+    v = np.array(read_data(info.data)["velocities"])
+    n_walls = sim.state.n_walls
+    assert np.all(v[:n_walls, 1:] == 0)
+    order = np.argsort(v[n_walls:, 0])
+    alive = sim.state.alive
+    by_id = np.argsort(sim.state.ids[alive])
+    np.testing.assert_array_equal(v[n_walls:, 6][order], sim.state.omega[alive][by_id])
+    assert np.all(v[n_walls:, 4:6] == 0)
+
+
 @pytest.mark.parametrize(
     ("overrides", "field"),
     [
@@ -250,6 +271,8 @@ def test_export_mid_run_keeps_ids_and_velocities(small_hopper, tmp_path):
         ({"integrator.name": "gear5"}, "integrator.name"),
         ({"forces.normal_dashpot.gamma": 0.0}, "forces.viscous_shear"),
         ({"forces.hooke": {"k": 1000.0}}, "forces.hooke"),
+        ({"rotation": {}, "forces.rolling_resistance": {"mu_r": 0.1}}, "forces.rolling_resistance"),
+        ({"rotation": {}, "integrator.name": "gear5"}, "integrator.name"),
     ],
 )
 def test_unexpressible_scenes_raise(small_hopper, tmp_path, overrides, field):
@@ -338,7 +361,7 @@ def run_lammps(script: Path) -> dict[str, Any]:
         "pos": x[order, 0] + 1j * x[order, 1],
         "vel": v[order, 0] + 1j * v[order, 1],
         "mass": m[order],
-        "omega": omega,
+        "omega": omega[order],
         "counts": counts,
         "left": left,
     }
@@ -389,6 +412,37 @@ def test_lammps_matches_oblique_frictional_collision(tmp_path, clip):
     assert abs(vel[0] - scene.table("particles")["velocities"][0][0]) > 0.1  # they collided
     np.testing.assert_allclose(out["pos"], pos, rtol=0, atol=1e-12)
     np.testing.assert_allclose(out["vel"], vel, rtol=0, atol=1e-12)
+
+
+@needs_lammps
+@pytest.mark.parametrize("inertia", ["disc", "sphere"])
+def test_lammps_matches_a_spinning_oblique_collision(tmp_path, inertia):
+    """Both codes take the torque's lever arm r - xi/2 and the spin's share of the slip at
+    r (pair granular's), and nve/sphere is velocity Verlet on the spins: the same to
+    rounding."""
+    scene = granflow.load_scene("two_discs").with_overrides(
+        **{
+            "particles.positions": [[-0.545, 0.0], [0.545, 0.2]],
+            "particles.diameters": [1.0, 1.15],
+            "particles.velocities": [[0.5, 0.3], [-0.5, -0.3]],
+            "forces.normal_dashpot": {"gamma": 50.0},
+            "forces.viscous_shear": {"gamma_s": 20.0},
+            "forces.cundall": {"k_s": 1000.0, "mu": 0.5},
+            "rotation": {"inertia": inertia},
+        }
+    )
+    sim = granflow.Simulation(scene)
+    sim.state.omega[:] = [3.0, -2.0]
+    info = export_lammps(Exportable.of(sim), tmp_path, steps=8000)
+    sim.run(8000)
+    out = run_lammps(info.script)
+    ids, pos, vel = granflow_live(sim)
+    np.testing.assert_array_equal(out["ids"], ids)
+    omega = sim.state.omega[np.argsort(sim.state.ids)]
+    assert np.all(np.abs(omega - [3.0, -2.0]) > 0.2)  # the collision turned both
+    np.testing.assert_allclose(out["pos"], pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out["vel"], vel, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out["omega"][:, 2], omega, rtol=0, atol=1e-12)
 
 
 @needs_lammps

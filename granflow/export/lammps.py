@@ -22,8 +22,12 @@ plugins as built (``Exportable.build``, no run assembled), or as a simulation ho
   normal one) and mu_s = mu; both codes cap at mu ``|F_n|`` with F_n including the dashpot.
 - Walls: ``fix freeze`` on the wall discs, so that LAMMPS takes m_eff as the free particle's
   mass (infinite wall mass), and no wall-wall neighbour pairs.
-- No rotation: ``fix nve`` (velocity Verlet, positions and velocities only); angular
-  velocities stay zero, so torques have no effect.
+- Rotation: without ``[rotation]``, ``fix nve`` (velocity Verlet, positions and velocities
+  only); angular velocities stay zero, so torques have no effect. With it, ``fix
+  nve/sphere`` (``disc`` where ``inertia = "disc"``: I = m r^2 / 2) and the spins in the
+  data file's velocities; the lever arms are pair granular's, as granflow's are. A rolling
+  resistance has no mapping (LAMMPS's rolling models are springs with history) and is
+  refused.
 - Outlets: ``fix evaporate`` deletes the free particles below ``below`` every
   ``delete_every`` steps (the outlet's own ``every`` by default), and once more after the run.
 
@@ -241,6 +245,7 @@ def export_lammps(
     wall_diam = np.asarray(s.diam_all[: s.n_walls], float)
     free_pos = np.asarray(s.pos[alive])
     free_vel = np.asarray(s.vel[alive])
+    spins = [num(w) for w in s.omega[alive]] if s.spinning else ["0"] * len(alive)
     free_diam = np.asarray(s.diam[alive], float)
     free_mass = np.asarray(s.mass[alive], float)
     wall_mass = masses(scene, wall_diam)
@@ -289,13 +294,14 @@ def export_lammps(
             f"{num(z.real)} {num(z.imag)} 0\n"
         )
     text = header + "".join(rows)
-    if np.any(free_vel != 0):
-        # LAMMPS wants a line per atom: the wall discs at rest, then the free particles
+    if np.any(free_vel != 0) or (s.spinning and np.any(s.omega[alive] != 0)):
+        # LAMMPS wants a line per atom (vx vy vz wx wy wz): the wall discs at rest, then the
+        # free particles, spinning about z
         text += (
             "\nVelocities\n\n"
             + "".join(f"{k + 1} 0 0 0 0 0 0\n" for k in range(n_walls))
             + "".join(
-                f"{free_ids[k]} {num(v.real)} {num(v.imag)} 0 0 0 0\n"
+                f"{free_ids[k]} {num(v.real)} {num(v.imag)} 0 0 0 {spins[k]}\n"
                 for k, v in enumerate(free_vel)
             )
         )
@@ -313,7 +319,13 @@ def export_lammps(
         "# Run it from this folder: lmp -in " + script_path.name,
         f"# Model: F_n = {model.normal.formula} + gamma m_eff v_n; "
         "F_t = -gamma_s m_eff v_t - k_s delta_s,",
-        "# capped at mu |F_n|; no rotation; walls fixed with infinite mass.",
+        "# capped at mu |F_n|; "
+        + (
+            f"rotation ({scene.table('rotation')['inertia']}s: torque arm r - xi/2, slip at r)"
+            if "rotation" in scene.data
+            else "no rotation"
+        )
+        + "; walls fixed with infinite mass.",
         *_normal_comment(model.normal, types.hertz_error, kn_tolerance),
         "# Atom types:",
     ]

@@ -101,9 +101,18 @@ def wall_discs(sim: Exportable, mappings: LammpsMappings) -> FrozenDiscs | None:
 
 
 def integrator_fix(sim: Exportable, mappings: LammpsMappings) -> str:
-    """The style of the LAMMPS fix that integrates as the scene's integrator does."""
+    """The style of the LAMMPS fix that integrates as the scene's integrator does, spins
+    included where the scene has ``[rotation]``: ``nve/sphere`` (velocity Verlet on both;
+    ``disc`` gives it I = m r^2 / 2, as ``inertia = "disc"`` does, else I = 2 m r^2 / 5)."""
     name = sim.scene.table("integrator").get("name")
-    return mappings.part(sim.integrator, "integrator", "integrator.name", name, str)
+    style = mappings.part(sim.integrator, "integrator", "integrator.name", name, str)
+    inertia = sim.scene.table("rotation").get("inertia")
+    if inertia is None:
+        return style
+    if style != "nve":
+        reason = f"LAMMPS integrates rotation with nve/sphere, velocity Verlet, not {style}"
+        raise SceneError("integrator.name", name, reason)
+    return "nve/sphere disc" if inertia == "disc" else "nve/sphere"
 
 
 def sinks(sim: Exportable, mappings: LammpsMappings) -> list[Evaporate]:
