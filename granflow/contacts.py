@@ -91,6 +91,8 @@ class ContactBatch(ABC):
     vt: np.ndarray
     omega_i: np.ndarray
     omega_j: np.ndarray
+    r_i: np.ndarray  # with spin, set at each rebuild: d_i / 2, d_j / 2
+    r_j: np.ndarray
 
     def __init__(
         self,
@@ -163,7 +165,8 @@ class ContactBatch(ABC):
             assert keys is not None
             self._carry_history(keys)
         self.incidence = Incidence(rows_i, rows_j, n_free, self.complex)
-        if self.spin:
+        if self.spin:  # the radii at which the slip takes the spins
+            self.r_i, self.r_j = 0.5 * self.d_i, 0.5 * self.d_j
             self.spin_incidence = Incidence(rows_i, rows_j, n_free, self.complex, reaction=1.0)
         if self.rolling:
             self.rolling_incidence = Incidence(rows_i, rows_j, n_free, self.real)

@@ -54,40 +54,35 @@ class Rotation:
         return None if table is None else cls(str(table["inertia"]))
 
 
-def _spin_at(c: ContactBatch, omega: np.ndarray, d: np.ndarray) -> None:
-    """Add (d/2) omega to ``c.vt``, in the group's work arrays."""
-    slip = np.multiply(d, omega, out=c.scratch("spin.slip"))
-    slip *= 0.5
-    np.add(c.vt, slip, out=c.vt)
-
-
 def add_slip(c: ContactBatch, omega_all: np.ndarray, two_sided: bool) -> None:
     """Gather the partners' spins into ``c.omega_i`` and ``c.omega_j`` and add them to the
     tangential velocities ``c.vt``: r_i omega_i, and r_j omega_j where ``two_sided``
-    (pairs; a line wall is at rest, its ``omega_j`` 0)."""
-    c.omega_i = c.scratch("spin.omega_i", np.float64)
-    omega_all.take(c.i, out=c.omega_i, mode="clip")
-    _spin_at(c, c.omega_i, c.d_i)
+    (pairs; a line wall is at rest, its ``omega_j`` 0). The radii ``c.r_i``, ``c.r_j`` are
+    the group's, set at each rebuild."""
+    slip = c.scratch("spin.slip")
+    c.omega_i = omega_all.take(c.i, out=c.scratch("spin.omega_i", np.float64), mode="clip")
+    np.add(c.vt, np.multiply(c.r_i, c.omega_i, out=slip), out=c.vt)
     c.omega_j = c.scratch("spin.omega_j", np.float64)
     if two_sided:
         omega_all.take(c.j, out=c.omega_j, mode="clip")
-        _spin_at(c, c.omega_j, c.d_j)
+        np.add(c.vt, np.multiply(c.r_j, c.omega_j, out=slip), out=c.vt)
     else:
         c.omega_j.fill(0.0)
 
 
 def torque_sums(c: ContactBatch) -> np.ndarray:
-    """Per free particle, sum F_t + i sum ((xi/2) F_t - T_r) over its contacts (complex;
-    the tangential forces' parts alike for both partners, a rolling torque T_r of ``c.tr``
-    less its reaction): its torque is r times the real part less the imaginary part."""
+    """Per free particle, sum F_t + i sum (xi F_t - 2 T_r) over its contacts (complex; the
+    tangential forces' parts alike for both partners, a rolling torque T_r of ``c.tr`` less
+    its reaction): its torque is (d times the real part less the imaginary part) / 2."""
     v = c.scratch("spin.sums", c.complex)
     np.copyto(v.real, c.ft)
     np.multiply(c.ft, c.xi, out=v.imag)
-    v.imag *= 0.5
     assert c.spin_incidence is not None
     sums = c.spin_incidence.sum(v)
     if c.rolling_incidence is not None:
-        sums.imag -= c.rolling_incidence.sum(c.tr)
+        rolling = c.rolling_incidence.sum(c.tr)
+        rolling *= 2.0
+        sums.imag -= rolling
     return sums
 
 
@@ -98,7 +93,7 @@ def angular_accelerations(state: ParticleState, sums: np.ndarray | None) -> None
     if sums is None:
         alpha.fill(0.0)
         return
-    np.multiply(state.diam, 0.5, out=alpha)
-    np.multiply(alpha, sums.real, out=alpha)
+    np.multiply(state.diam, sums.real, out=alpha)
     np.subtract(alpha, sums.imag, out=alpha)
+    alpha *= 0.5
     np.multiply(alpha, state.inv_inertia, out=alpha)

@@ -34,6 +34,8 @@ class ContactChunk(PairContacts):
         self.history_columns = group.history_columns
         self.dt = group.dt
         self.spin = group.spin
+        if group.spin:
+            self.r_i, self.r_j = group.r_i[a:b], group.r_j[a:b]
         self.real, self.complex = group.real, group.complex
         self.size = b - a
         self.keys = group.keys
