@@ -424,3 +424,25 @@ def test_rolling_resistance_needs_rotation_and_is_off_unless_listed() -> None:
     plain = simulation(granflow.load_scene("two_discs", ["rotation={}"]).to_dict())
     assert not plain.engine.rolling and "tr" not in vars(plain.engine.pairs)
     assert plain.engine.pairs.rolling_incidence is None
+
+
+def test_the_spins_follow_their_particles_through_every_change_of_slots() -> None:
+    """Insertion (at rest, with I = factor m r^2), compaction, Z order, growth and a
+    checkpoint's arrays keep each particle's spin with it; the walls never spin."""
+    from granflow.state import ParticleState
+
+    state = ParticleState(np.array([5 + 0j, 6 + 0j]), np.array([0.5, 0.5]), capacity=2)
+    state.spin(0.4)
+    state.insert(np.arange(4) + 0j, np.array([1.0, 2.0, 1.0, 2.0]), np.array([1.0, 8, 1, 8]))
+    state.omega[:] = 10.0 * state.ids
+    np.testing.assert_array_equal(state.inv_inertia, 1 / (0.4 * state.mass * state.diam**2 / 4))
+    state.alive[1] = False
+    state.compact()
+    state.reorder(np.array([2, 0, 1]))
+    state.insert(np.array([9 + 0j]), np.array([1.0]), np.array([1.0]))  # grows the buffers
+    np.testing.assert_array_equal(state.omega, [30.0, 0.0, 20.0, 0.0])
+    assert list(state.ids) == [3, 0, 2, 4] and np.all(state.omega_all[:2] == 0)
+    restored = ParticleState.from_arrays(state.to_arrays())
+    assert restored.inertia_factor == 0.4
+    np.testing.assert_array_equal(restored.omega_all, state.omega_all)
+    np.testing.assert_array_equal(restored.inv_inertia, state.inv_inertia)
