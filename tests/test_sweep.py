@@ -166,8 +166,12 @@ def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]
     assert main(["sweep", "--list"]) == 0
     listing = capsys.readouterr().out
     names = ("fig1_seeds", "beverloo", "friction", "dt_pareto", "waves", "unknowns", "fill")
-    for name in (*names, "precision"):
+    for name in (*names, "precision", "rotation"):
         assert name in listing
+    rotation = plan(load_spec("rotation"))
+    assert len(rotation) == 16
+    by_cell = {t["cells"]["rotation"]: t["scene"].get("rotation") for t in rotation}
+    assert by_cell == {"off": None, "on": {"inertia": "sphere"}}
     precision = plan(load_spec("precision"))
     assert len(precision) == 32
     assert {t["scene"]["numerics"]["dtype"] for t in precision} == {"float64", "float32"}
