@@ -50,7 +50,7 @@ class Engine:
         numerics = scene.table("numerics")
         self.precision = str(numerics.get("dtype", "float64"))
         self.rotation = Rotation.of(scene.data.get("rotation"))
-        self.spin = self.rotation is not None
+        self.spin = self.rotation is not None  # read at every step: an attribute, not a property
         self.rolling = any(law.rolling for law in self.force_laws)
         if self.rolling and not self.spin:
             law = next(type(law).__name__ for law in self.force_laws if law.rolling)
@@ -166,10 +166,10 @@ class Engine:
 
     def advance(self, k: int) -> None:
         """Do ``k`` steps."""
-        state, dt, integrator, neighbours = self.state, self.dt, self.integrator, self.neighbours
         if self.spin:
             self._advance_spinning(k)
             return
+        state, dt, integrator, neighbours = self.state, self.dt, self.integrator, self.neighbours
         for _ in range(k):
             integrator.before_forces(state, dt)
             if neighbours.needs_rebuild(state):
