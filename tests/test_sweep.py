@@ -169,9 +169,10 @@ def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]
     for name in (*names, "precision", "rotation"):
         assert name in listing
     rotation = plan(load_spec("rotation"))
-    assert len(rotation) == 16
-    by_cell = {t["cells"]["rotation"]: t["scene"].get("rotation") for t in rotation}
-    assert by_cell == {"off": None, "on": {"inertia": "sphere"}}
+    assert len(rotation) == 24
+    by_cell = {t["cells"]["rotation"]: t["scene"] for t in rotation}
+    assert "rotation" not in by_cell["off"] and by_cell["on"]["rotation"] == {"inertia": "sphere"}
+    assert by_cell["rolling"]["forces"]["rolling_resistance"] == {"mu_r": 0.1}
     precision = plan(load_spec("precision"))
     assert len(precision) == 32
     assert {t["scene"]["numerics"]["dtype"] for t in precision} == {"float64", "float32"}
