@@ -79,16 +79,27 @@ def test_rotation_off_gives_the_pinned_bits() -> None:
 
 
 def test_an_integrator_without_rotation_is_refused_in_one_line() -> None:
-    from granflow.interfaces import Integrator
+    """A plugin integrator without the spin methods runs a scene without rotation and is
+    refused, naming it, for one with; the built-ins all integrate rotation."""
 
-    class Plain(Integrator):
+    class Plain(granflow.Integrator):
         def before_forces(self, state: Any, dt: float) -> None:
             pass
 
         def after_forces(self, state: Any, dt: float) -> None:
             pass
 
-    assert not Plain().integrates_rotation
+    class Provider:
+        @granflow.hookimpl
+        def granflow_integrators(self) -> dict[str, type]:
+            return {"plain": Plain}
+
+    plugins = granflow.PluginManager()
+    plugins.register(Provider(), name="plain-integrator")
+    scene = granflow.load_scene("two_discs", ['integrator.name="plain"'])
+    granflow.Simulation(scene, plugins=plugins).run(10)
+    with pytest.raises(SceneError, match=r"integrator.name = 'plain': does not integrate rot"):
+        granflow.Simulation(scene.with_overrides(rotation={}), plugins=plugins)
     for name in INTEGRATORS:
         scene = granflow.load_scene("two_discs", [f'integrator.name="{name}"', "rotation={}"])
         assert granflow.Simulation(scene).engine.integrator.integrates_rotation
