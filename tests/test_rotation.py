@@ -107,8 +107,8 @@ def test_an_integrator_without_rotation_is_refused_in_one_line() -> None:
 
 # -- a disc on an incline ------------------------------------------------------------------
 def incline(theta_deg: float, mu: float, integrator: str, inertia: str) -> dict[str, Any]:
-    """A disc resting on a frictional line wall inclined at ``theta_deg``, overlapping it by
-    its static Hertz overlap; returns the scene and the direction down the slope."""
+    """The scene of a disc resting on a frictional line wall inclined at ``theta_deg``,
+    overlapping it by its static Hertz overlap."""
     th = math.radians(theta_deg)
     down = complex(math.cos(th), -math.sin(th))
     xi = (G * math.cos(th) / Y) ** (2 / 3)
@@ -133,7 +133,9 @@ def incline(theta_deg: float, mu: float, integrator: str, inertia: str) -> dict[
     }
 
 
-def roll(theta_deg: float, mu: float, integrator: str = "velocity_verlet", inertia: str = "disc"):
+def roll(
+    theta_deg: float, mu: float, integrator: str = "velocity_verlet", inertia: str = "disc"
+) -> tuple[float, float, np.ndarray]:
     """(a, alpha, slip): the disc's acceleration down the slope and angular acceleration,
     fitted over 0.1 s to 0.5 s (past the start's settling), and its slip velocities there."""
     th = math.radians(theta_deg)
@@ -147,7 +149,7 @@ def roll(theta_deg: float, mu: float, integrator: str = "velocity_verlet", inert
         w.append(float(sim.state.omega[0]))
     late = np.asarray(t) > 0.1
     t_, v_, w_ = np.asarray(t)[late], np.asarray(v)[late], np.asarray(w)[late]
-    return np.polyfit(t_, v_, 1)[0], np.polyfit(t_, w_, 1)[0], v_ + w_ * R
+    return float(np.polyfit(t_, v_, 1)[0]), float(np.polyfit(t_, w_, 1)[0]), v_ + w_ * R
 
 
 def arm(theta_deg: float) -> float:
@@ -227,7 +229,7 @@ def impact(wall: str, inertia: str, u: float, forces: dict[str, Any]) -> tuple[c
 @pytest.mark.parametrize("wall", WALLS)
 @pytest.mark.parametrize("inertia", ["disc", "sphere"])
 def test_an_oblique_impact_that_sticks_leaves_rolling(wall: str, inertia: str) -> None:
-    """An uncapped viscous shear (gamma_s = 2000/s: the slip decays within 1e-4 s of a 13 ms
+    """An uncapped viscous shear (gamma_s = 2000/s: the slip e-folds in 2e-4 s of a 13 ms
     contact) stops the contact point: the rigid-body result is u' = u k / (1 + k) with
     k = m r^2 / I, and omega' r = -u'. The normal rebound is elastic. Tolerance 2e-3: the
     lever arm shortens by up to xi/2 = 0.4 % of r at the peak of the contact."""
