@@ -31,6 +31,7 @@ from scipy.spatial import cKDTree
 from .accumulators import Accumulator, AccumulatorReplaced
 from .cellgrid import StaticDiscGrid
 from .errors import PluginError
+from .rotation import add_slip
 from .scatter import Incidence
 from .state import ParticleState
 
@@ -69,6 +70,13 @@ class ContactBatch(ABC):
       ``real``, ``complex``: the group's precision (float64 and complex128 by default), the
       dtype of every per-contact field and of ``scratch``'s arrays.
 
+    With ``spin`` (a scene with rotation, ``granflow.rotation``) ``vt`` includes the
+    partners' spin at the contact point, ``omega_i`` and ``omega_j`` are the partners'
+    angular velocities (a wall's is 0) and ``spin_incidence`` sums the torques; with
+    ``rolling`` as well (a law that declares ``rolling``), ``tr`` is a third accumulator, of
+    torques on i (-tr on its partner), summed through ``rolling_incidence``. ``flat`` says
+    that the partners are flat lines (``d_j`` is then a nominal d0, no radius of curvature).
+
     The fields are refilled in place every step (work arrays of the list's length, made at
     each rebuild), so a law or observer that keeps one beyond the step must copy it; a law
     that needs room for its own intermediate results asks ``scratch``.
@@ -77,14 +85,27 @@ class ContactBatch(ABC):
     ``list_arrays`` and ``restore_list`` for checkpoints) and fills the fields (``update``).
     """
 
-    # filled by ``update`` (the other fields are set from the start)
+    # filled by ``update`` (the other fields are set from the start; the spins with spin)
     n: np.ndarray
     vn: np.ndarray
     vt: np.ndarray
+    omega_i: np.ndarray
+    omega_j: np.ndarray
+    r_i: np.ndarray  # with spin, set at each rebuild: d_i / 2, d_j / 2
+    r_j: np.ndarray
 
-    def __init__(self, history_columns: tuple[str, ...], dt: float, dtype: str = "float64") -> None:
+    def __init__(
+        self,
+        history_columns: tuple[str, ...],
+        dt: float,
+        dtype: str = "float64",
+        spin: bool = False,
+        rolling: bool = False,
+    ) -> None:
         self.history_columns = history_columns
         self.dt = dt
+        self.spin = spin
+        self.rolling = rolling
         self.real = np.dtype(dtype).type
         self.complex = np.result_type(self.real, np.complex64).type
         self.history: dict[str, np.ndarray] = {}
@@ -102,6 +123,8 @@ class ContactBatch(ABC):
         self.xi = empty  # geometry of the last update: none yet
         self.touch = np.empty(0, bool)
         self.incidence = Incidence(np.empty(0, np.intp), None, 0, self.complex)
+        self.spin_incidence: Incidence | None = None
+        self.rolling_incidence: Incidence | None = None
         for name in self.history_columns:
             self.history[name] = empty
         self.size = 0
@@ -142,6 +165,11 @@ class ContactBatch(ABC):
             assert keys is not None
             self._carry_history(keys)
         self.incidence = Incidence(rows_i, rows_j, n_free, self.complex)
+        if self.spin:  # the radii at which the slip takes the spins
+            self.r_i, self.r_j = 0.5 * self.d_i, 0.5 * self.d_j
+            self.spin_incidence = Incidence(rows_i, rows_j, n_free, self.complex, reaction=1.0)
+        if self.rolling:
+            self.rolling_incidence = Incidence(rows_i, rows_j, n_free, self.real)
 
     def _carry_history(self, keys: np.ndarray) -> None:
         """History columns for the new list: old values where a pair key survives, else 0.
@@ -171,15 +199,20 @@ class ContactBatch(ABC):
 
     fn = Accumulator()  # the normal forces (repulsive > 0), added into in place
     ft = Accumulator()  # the tangential forces (along t), added into in place
+    tr = Accumulator()  # the rolling torques on i, with a rolling law only
+    flat: ClassVar[bool] = False  # partners are flat lines
 
-    def _hold(self, fn: np.ndarray, ft: np.ndarray) -> None:
-        """Take ``fn`` and ``ft`` as this batch's accumulators."""
+    def _hold(self, fn: np.ndarray, ft: np.ndarray, tr: np.ndarray | None = None) -> None:
+        """Take ``fn``, ``ft`` (and ``tr``, with ``rolling``) as this batch's accumulators."""
         self.__dict__["fn"], self.__dict__["ft"] = fn, ft
+        if tr is not None:
+            self.__dict__["tr"] = tr
 
     def _fresh_work(self) -> None:
         """New work arrays for a list of a new length, the accumulators among them."""
         self._work: dict[tuple[str, type], np.ndarray] = {}
-        self._hold(self.scratch("core.fn"), self.scratch("core.ft"))
+        tr = self.scratch("core.tr") if self.rolling else None
+        self._hold(self.scratch("core.fn"), self.scratch("core.ft"), tr)
 
     def scratch(self, name: str, dtype: type | None = None) -> np.ndarray:
         """A work array of the list's length (of the group's ``real`` dtype unless said), the
@@ -218,6 +251,8 @@ class ContactBatch(ABC):
         """Reset the accumulators and forget the fields derived on demand."""
         self.fn.fill(0.0)
         self.ft.fill(0.0)
+        if self.rolling:
+            self.tr.fill(0.0)
         self._m_touch: np.ndarray | None = None
         self._touch_t: np.ndarray | None = None
 
@@ -266,8 +301,10 @@ class PairContacts(ContactBatch):
         history: tuple[str, ...],
         dt: float,
         dtype: str = "float64",
+        spin: bool = False,
+        rolling: bool = False,
     ) -> None:
-        super().__init__(history, dt, dtype)
+        super().__init__(history, dt, dtype, spin, rolling)
         w = state.n_walls
         self._wall_pos = state.pos_all[:w].copy()
         self._wall_dmax = float(state.diam_all[:w].max()) if w else 0.0
@@ -371,6 +408,8 @@ class PairContacts(ContactBatch):
         rel = np.multiply(dv, conj, out=self.scratch("core.rel", c))
         self.vn = rel.real
         self.vt = rel.imag
+        if self.spin:
+            add_slip(self, state.omega_all, two_sided=True)
         self._clear_derived()
 
     def adopt_chunks(self) -> None:
@@ -381,12 +420,17 @@ class PairContacts(ContactBatch):
         self.touch = self.scratch("core.touch", np.bool_)
         rel = self.scratch("core.rel", c)
         self.vn, self.vt = rel.real, rel.imag
+        if self.spin:
+            self.omega_i = self.scratch("spin.omega_i", np.float64)
+            self.omega_j = self.scratch("spin.omega_j", np.float64)
         self._m_touch = self._touch_t = None
 
 
 class LineContacts(ContactBatch):
     """Free particle against an exact wall segment: the partner is a virtual disc of
     diameter d0 and infinite mass at the contact point."""
+
+    flat = True
 
     def __init__(
         self,
@@ -397,8 +441,10 @@ class LineContacts(ContactBatch):
         history: tuple[str, ...],
         dt: float,
         dtype: str = "float64",
+        spin: bool = False,
+        rolling: bool = False,
     ) -> None:
-        super().__init__(history, dt, dtype)
+        super().__init__(history, dt, dtype, spin, rolling)
         self.set_segments(a, b, friction)
         self.d0 = d0
 
@@ -472,4 +518,6 @@ class LineContacts(ContactBatch):
         self.n = n.astype(self.complex, copy=False)
         self.vn = rel.real
         self.vt = rel.imag
+        if self.spin:
+            add_slip(self, state.omega_all, two_sided=False)
         self._clear_derived()

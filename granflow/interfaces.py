@@ -46,11 +46,17 @@ class ForceLaw(ABC):
     it away (a dashpot, friction): the in-run energy check (``granflow.energy``) assumes it of
     every law, and is off, with a warning, in a scene with a law that does not say so (an
     attraction gives energy to the particles it pulls together).
+
+    ``rolling`` says that the law adds rolling torques, on i, into ``contacts.tr`` (the
+    reaction goes to the partner), reading the partners' spins ``contacts.omega_i`` and
+    ``omega_j``: it needs a scene with ``[rotation]``, and the groups keep ``tr`` only when
+    some law says so.
     """
 
     phase: str = "normal"  # the class's, or an instance's own where a parameter sets it
     history: ClassVar[tuple[str, ...]] = ()
     passive: ClassVar[bool] = False
+    rolling: ClassVar[bool] = False
 
     @abstractmethod
     def add_forces(self, contacts: ContactBatch) -> None:
@@ -112,6 +118,10 @@ class Integrator(ABC):
     ``after_forces`` changes positions: where it does not, a step ends with the positions
     the neighbour list checked, which bounds how far a particle is from its place at the
     last rebuild (``Engine.particles_near``).
+
+    An integrator that can advance rotation (a scene's ``[rotation]``) implements
+    ``spin_before_forces`` and ``spin_after_forces``, the same scheme on ``state.omega``
+    from ``state.alpha``; one that leaves them out is refused for such a scene.
     """
 
     stability_limit: ClassVar[float] = 2.0
@@ -129,6 +139,24 @@ class Integrator(ABC):
     @abstractmethod
     def after_forces(self, state: ParticleState, dt: float) -> None:
         """The rest of the step, from the accelerations in ``state.acc``."""
+
+    def spin_before_forces(self, state: ParticleState, dt: float) -> None:
+        """``before_forces`` for the spins: leaves in ``state.omega`` the angular velocity
+        the forces see (called after ``before_forces``, with rotation only)."""
+        raise NotImplementedError(f"{type(self).__name__} does not integrate rotation")
+
+    def spin_after_forces(self, state: ParticleState, dt: float) -> None:
+        """``after_forces`` for the spins, from ``state.alpha`` (after ``after_forces``)."""
+        raise NotImplementedError(f"{type(self).__name__} does not integrate rotation")
+
+    @property
+    def integrates_rotation(self) -> bool:
+        """Whether this integrator implements the two spin methods."""
+        cls = type(self)
+        return (
+            cls.spin_before_forces is not Integrator.spin_before_forces
+            and cls.spin_after_forces is not Integrator.spin_after_forces
+        )
 
     def checkpoint_state(self) -> dict[str, Any]:
         """Scalars a checkpoint must keep (per-particle data belongs in state columns)."""

@@ -33,12 +33,16 @@ class ContactChunk(PairContacts):
         self.group, self.a, self.b = group, a, b
         self.history_columns = group.history_columns
         self.dt = group.dt
+        self.spin = group.spin
+        if group.spin:
+            self.r_i, self.r_j = group.r_i[a:b], group.r_j[a:b]
         self.real, self.complex = group.real, group.complex
         self.size = b - a
         self.keys = group.keys
         self.history = {name: col[a:b] for name, col in group.history.items()}
         self.friction = None if group.friction is None else group.friction[a:b]
-        self._hold(group.fn[a:b], group.ft[a:b])
+        self.rolling = group.rolling
+        self._hold(group.fn[a:b], group.ft[a:b], group.tr[a:b] if group.rolling else None)
         for name in group.chunk_fields:
             setattr(self, name, getattr(group, name)[a:b])
 

@@ -166,8 +166,13 @@ def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]
     assert main(["sweep", "--list"]) == 0
     listing = capsys.readouterr().out
     names = ("fig1_seeds", "beverloo", "friction", "waves", "unknowns", "fill")
-    for name in (*names, "precision"):
+    for name in (*names, "precision", "rotation"):
         assert name in listing
+    rotation = plan(load_spec("rotation"))
+    assert len(rotation) == 24
+    by_cell = {t["cells"]["rotation"]: t["scene"] for t in rotation}
+    assert "rotation" not in by_cell["off"] and by_cell["on"]["rotation"] == {"inertia": "sphere"}
+    assert by_cell["rolling"]["forces"]["rolling_resistance"] == {"mu_r": 0.1}
     precision = plan(load_spec("precision"))
     assert len(precision) == 32
     assert {t["scene"]["numerics"]["dtype"] for t in precision} == {"float64", "float32"}
