@@ -314,8 +314,8 @@ class PairContacts(ContactBatch):
             lo, hi = np.minimum(ids_i, ids_j), np.maximum(ids_i, ids_j)
             keys = np.where(is_free, (lo << 32) | hi, (ids_i << 32) | (_WALL_KEY + j))
         sort = None
-        if order == "index":
-            sort = np.lexsort((j, i))
+        if order == "index":  # the pairs are distinct: one key i * size + j sorts as (i, j)
+            sort = np.argsort(i * len(state.diam_all) + j)  # lexsort's order, in half its time
         elif order == "key" and keys is not None:
             sort = np.argsort(keys)
         if sort is not None:

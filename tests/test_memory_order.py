@@ -64,3 +64,17 @@ def test_a_sorted_state_hashes_like_the_same_state_in_any_order() -> None:
     before = sim.state.sha256()
     sim.state.reorder(np.random.default_rng(0).permutation(sim.state.n))
     assert sim.state.sha256() == before
+
+
+def test_a_list_in_memory_order_is_sorted_by_i_then_j() -> None:
+    """The memory-ordered list is its distinct pairs in (i, j) order: the one order
+    ``np.lexsort((j, i))`` gives, however the list sorts them."""
+    sim = granflow.Simulation(granflow.load_scene("small_hopper", SORTED))
+    sim.run(2000)
+    pairs = sim.engine.pairs
+    i, j = pairs.i, pairs.j
+    assert len(i) > 50 and len(np.unique(i * len(sim.state.diam_all) + j)) == len(i)
+    assert np.array_equal(np.lexsort((j, i)), np.arange(len(i)))
+    shuffled = np.random.default_rng(0).permutation(len(i))
+    pairs.set_list(sim.state, i[shuffled], j[shuffled], "index")
+    assert np.array_equal(pairs.i, i) and np.array_equal(pairs.j, j)
