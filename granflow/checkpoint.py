@@ -57,9 +57,14 @@ def capture(scene: Scene, system: System, engine: Engine, run: Run) -> bytes:
         "checks": run.checks.checkpoint_state(),
         "plugins": plugins_meta,
     }
-    arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
+    return pack(meta, arrays)
+
+
+def pack(meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> bytes:
+    """The blob of (meta, arrays), which ``read`` takes apart again."""
     buffer = io.BytesIO()
-    save_npz(buffer, arrays, compress=False)
+    packed = arrays | {"meta": np.frombuffer(json.dumps(meta).encode(), np.uint8)}
+    save_npz(buffer, packed, compress=False)
     return buffer.getvalue()
 
 
