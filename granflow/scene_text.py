@@ -3,6 +3,8 @@ or removed in a plain dict before it is validated (``granflow.scene``)."""
 
 from __future__ import annotations
 
+import json
+import math
 import re
 import tomllib
 from pathlib import Path
@@ -74,3 +76,39 @@ def remove_key(data: dict[str, Any], key: str) -> None:
     if not isinstance(node, dict) or last not in node:
         raise SceneError("--unset", key, "no such key in the scene")
     del node[last]
+
+
+def to_toml(data: dict[str, Any]) -> str:
+    """A scene's plain tables as TOML text that ``parse_toml`` reads back as ``data``: tables
+    of tables as ``[a.b]`` headers, lists (of tables too) inline."""
+    lines: list[str] = []
+
+    def table(path: list[str], node: dict[str, Any]) -> None:
+        values = {k: v for k, v in node.items() if not isinstance(v, dict)}
+        if path and (values or not node):
+            lines.extend(["", f"[{'.'.join(_key(p) for p in path)}]"])
+        lines.extend(f"{_key(k)} = {_value(v)}" for k, v in values.items())
+        for k, v in node.items():
+            if isinstance(v, dict):
+                table([*path, k], v)
+
+    table([], data)
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def _key(key: str) -> str:
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)
+
+
+def _value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else str(value)  # nan, inf, -inf
+    if isinstance(value, int | str):
+        return json.dumps(value)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + "}"
+    raise TypeError(f"no TOML for {value!r}")

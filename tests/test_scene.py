@@ -6,8 +6,8 @@ import pytest
 
 import granflow
 from granflow.errors import SceneError
-from granflow.scene import builtin_scene_names
-from granflow.scene_text import apply_override, parse_override
+from granflow.scene import Scene, builtin_scene_names
+from granflow.scene_text import apply_override, parse_override, parse_toml, to_toml
 
 
 def test_builtin_scenes_all_load_and_validate() -> None:
@@ -224,3 +224,10 @@ def test_a_scene_travels_as_plain_data() -> None:
     assert type(pickle.loads(pickle.dumps(scene.data))) is dict
     assert json.loads(json.dumps(scene.data)) == scene.to_dict()
     assert granflow.Scene(json.loads(json.dumps(scene.data))) == scene
+
+
+@pytest.mark.parametrize("name", builtin_scene_names())
+def test_a_scene_written_as_toml_reads_back_the_same(name: str) -> None:
+    """``to_toml`` (a tuned scene written out, ``granflow tune --write``) loses nothing."""
+    scene = granflow.load_scene(name)
+    assert Scene(parse_toml(to_toml(scene.to_dict()), name)) == scene
