@@ -279,6 +279,26 @@ class Optional(Converter):
         return None if value is None else self.inner(value)
 
 
+@dataclass(frozen=True)
+class OrWord(Converter):
+    """A value of ``inner``, or the one word ``word`` (a choice left to granflow: "auto")."""
+
+    word: str
+    inner: Converter
+
+    @property
+    def description(self) -> str:
+        return f"{self.inner} or {self.word!r}"
+
+    def __call__(self, value: Any) -> Any:
+        if value == self.word:
+            return self.word
+        try:
+            return self.inner(value)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (or be {self.word!r})") from None
+
+
 real = Real()
 positive_real = Real(0.0, low_open=True)
 non_negative_real = Real(0.0)
@@ -310,6 +330,11 @@ def array_of(item: Converter, length: int | None = None, min_length: int = 0) ->
 def table_of(**params: Param) -> TableOf:
     """A table with these keys (a ``Param`` each; ``default=ABSENT`` for optional ones)."""
     return TableOf(tuple(params.items()))
+
+
+def or_word(word: str, inner: Converter) -> OrWord:
+    """An ``inner`` value or the word ``word``."""
+    return OrWord(word, inner)
 
 
 def optional(inner: Converter) -> Optional:

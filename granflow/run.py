@@ -217,6 +217,7 @@ class Run:
             "particles_inserted": counts[events.INSERTED],
             "max_overlap_ratio": self.checks.largest_overlap(),
             "outlet_gap": self.system.outlet_gap,
+            "neighbour_skin": self.engine.neighbours.skin,
             "neighbour_rebuilds": self.engine.neighbours.rebuilds,
             "integrator": scene.table("integrator")["name"],
             "force_laws": [type(law).__name__ for law in self.engine.force_laws],

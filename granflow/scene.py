@@ -21,7 +21,7 @@ from .frozen import Frozen, freeze, thaw_table
 from .inputs import existing_file
 from .params import ABSENT, convert_table
 from .plugins import PLUGIN_SECTIONS
-from .scene_keys import CORE, FILLED, MAX_SKIN, OPEN, UNIT_TOLERANCE
+from .scene_keys import AUTO, CORE, DEFAULT_SKIN, FILLED, MAX_SKIN, OPEN, UNIT_TOLERANCE
 from .scene_text import apply_override, parse_override, parse_toml, read_toml_file, remove_key
 
 
@@ -140,9 +140,9 @@ def _validate(data: dict[str, Any]) -> None:
     _validate_hopper(data, d0)
     _validate_segments(data)
     neighbours = data["neighbours"]
-    neighbours.setdefault("skin", 0.2 * d0)  # the skin scales with d0
+    neighbours.setdefault("skin", DEFAULT_SKIN * d0)  # the skin scales with d0
     require(
-        neighbours["skin"] <= MAX_SKIN * d0,
+        neighbours["skin"] == AUTO or neighbours["skin"] <= MAX_SKIN * d0,
         "neighbours.skin",
         neighbours["skin"],
         f"must be <= {MAX_SKIN:g} d0 (a wider skin lists nearly every pair)",

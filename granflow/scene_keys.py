@@ -13,6 +13,7 @@ from .params import (
     integer,
     non_negative_real,
     one_of,
+    or_word,
     positive_real,
     real,
     real_in,
@@ -20,6 +21,8 @@ from .params import (
     text,
 )
 from .plugins import KINDS
+
+AUTO = "auto"  # neighbours.skin: chosen by measurement before the run
 
 UNITS = {
     "paper": "lengths in d0, masses in the mass of a d0 particle, time in s (g = 10)",
@@ -98,7 +101,12 @@ CORE: dict[str, dict[str, Param]] = {
         "name": Param(text, "integrator plugin", default="velocity_verlet"),
     },
     "neighbours": {
-        "skin": Param(positive_real, "Verlet skin (default 0.2 d0)", "length", default=ABSENT),
+        "skin": Param(
+            or_word(AUTO, positive_real),
+            'Verlet skin (default 0.2 d0); "auto": measured before the run (granflow.tune)',
+            "length",
+            default=ABSENT,
+        ),
         "sort_from": Param(
             integer(low=1),
             "particles from which each rebuild puts them in Z order (memory order)",
@@ -137,6 +145,7 @@ CORE: dict[str, dict[str, Param]] = {
     },
 }
 MAX_SKIN = 10.0  # in d0
+DEFAULT_SKIN = 0.2  # in d0: the skin of every run that names none (the pins)
 FILLED = ("scene", "walls", "integrator", "neighbours", "stability")
 # Tables whose other keys are a plugin's parameters, checked by the plugin.
 OPEN = {k.section for k in KINDS.values() if k.key is not None}

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import checkpoint
+from . import checkpoint, tune
 from .engine import Engine
 from .errors import SceneError
 from .events import Event
@@ -26,9 +26,11 @@ from .plugins import PluginManager, default_manager
 from .resume import physics_changes
 from .run import Run
 from .scene import Scene
+from .scene_keys import AUTO
 from .stability import Preflight
 from .state import ParticleState
 from .system import System
+from .tune import Tuning
 
 
 class Simulation:
@@ -48,6 +50,9 @@ class Simulation:
         placing: Callable[[int, int], None] | None = None,
     ) -> None:
         plugins = plugins or default_manager()
+        self.skin_tuning: Tuning | None = None
+        if scene.table("neighbours")["skin"] == AUTO:  # measured first, on copies of its own
+            scene, self.skin_tuning = tune.resolve(scene, plugins)
         self._assemble(System.build(scene, plugins, placing), plugins, observers, output_dir)
 
     def _assemble(
@@ -57,6 +62,10 @@ class Simulation:
         observers: list[Observer] | None,
         output_dir: Path | None,
     ) -> None:
+        if system.scene.table("neighbours")["skin"] == AUTO:
+            raise SceneError(
+                "neighbours.skin", AUTO, "is chosen by Simulation(scene), not for a given system"
+            )
         self.scene = system.scene
         self.plugins = plugins
         self.output_dir = None if output_dir is None else Path(output_dir)
@@ -75,6 +84,7 @@ class Simulation:
     ) -> Simulation:
         """A simulation of ``system`` (``System.build`` or ``System.restore``) at step 0."""
         sim = cls.__new__(cls)
+        sim.skin_tuning = None
         sim._assemble(system, plugins or default_manager(), observers, output_dir)
         return sim
 
@@ -220,11 +230,15 @@ class Simulation:
 
     def finish(self) -> dict[str, Any]:
         """End the run: final stability check, run-ended notifications; returns the summary."""
-        return self._run.finish()
+        return self._run.finish() | self._tuned()
 
     def summary(self) -> dict[str, Any]:
         """What ``summary.json`` holds; computable at any time."""
-        return self._run.summary()
+        return self._run.summary() | self._tuned()
+
+    def _tuned(self) -> dict[str, Any]:
+        """The tuning that chose the skin ("auto"), for the summary."""
+        return {} if self.skin_tuning is None else {"skin_tuning": self.skin_tuning.to_dict()}
 
     def summary_rate(self) -> float:
         """Particle-steps per second of wall time so far."""

@@ -64,10 +64,25 @@ COMMANDS = {
     ),
     "export": Command("export", "write a scene for another code"),
     "sweep": Command("sweep", "a study: parameter grid x seeds, run on Dask"),
+    "tune": Command(
+        "tune",
+        "time a scene at a ladder of neighbour-list skins and print the fastest",
+        "Runs the scene until its particles have landed, then times each skin from that same "
+        "state in alternating rounds; --write FILE writes the scene with the best skin.",
+    ),
 }
 
 # Options that take a number: a negative value after them is a value, not an option.
-_NUMERIC_OPTIONS = {"--dt", "--steps", "--seed", "--kn-tolerance", "--delete-every"}
+_NUMERIC_OPTIONS = {
+    "--dt",
+    "--steps",
+    "--seed",
+    "--kn-tolerance",
+    "--delete-every",
+    "--skins",
+    "--warmup",
+    "--rounds",
+}
 
 
 class _UsageError(GranflowError):
