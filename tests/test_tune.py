@@ -13,7 +13,9 @@ import pytest
 import granflow
 from granflow import tune
 from granflow.cli import main
+from granflow.plugins import default_manager
 from granflow.scene import Scene
+from granflow.system import System
 
 
 def cost(skin: float) -> float:
@@ -149,3 +151,16 @@ def test_a_bad_budget_is_one_line_and_exit_2(
     assert main(["tune", "small_hopper", option, value]) == 2
     (line,) = capsys.readouterr().err.splitlines()
     assert line.startswith(f"granflow: error: {option} = {value}: must be >= ")
+
+
+def test_an_auto_skin_is_not_exported_nor_run_on_a_system_built_by_hand(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "lammps"
+    auto = ["export", "lammps", "small_hopper", "--set", "neighbours.skin=auto"]
+    assert main([*auto, "--out", str(out)]) == 2
+    assert capsys.readouterr().err.startswith("granflow: error: neighbours.skin = 'auto': ")
+    assert not out.exists()
+    scene = granflow.load_scene("small_hopper", ["neighbours.skin=auto"])
+    with pytest.raises(granflow.SceneError, match="neighbours.skin = 'auto'"):
+        granflow.Simulation.from_system(System.build(scene, default_manager()))

@@ -53,6 +53,7 @@ import numpy as np
 from .. import __version__
 from ..build import masses
 from ..errors import SceneError
+from ..scene_keys import AUTO
 from .exportable import Exportable
 from .lammps_mappings import LammpsMappings, force_model, integrator_fix, sinks, wall_discs
 from .lammps_model import FrozenDiscs, NormalModel, num
@@ -171,6 +172,12 @@ def _check_supported(sim: Exportable) -> None:
         raise SceneError("scene.units", sim.scene.units, "no LAMMPS unit style for it")
     if sim.state.n_alive == 0:
         raise SceneError("particles.count", 0, "no free particles to export")
+    if sim.scene.table("neighbours")["skin"] == AUTO:
+        raise SceneError(
+            "neighbours.skin",
+            AUTO,
+            "is chosen by granflow's own timing: export a number (granflow tune SCENE --write)",
+        )
 
 
 def _normal_comment(normal: NormalModel, error: float, kn_tolerance: float) -> list[str]:
