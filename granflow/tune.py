@@ -48,6 +48,15 @@ def timed(sim: Simulation, steps: int) -> float:
     return time.perf_counter() - tick
 
 
+def cpu_timed(sim: Simulation, steps: int) -> float:
+    """The process's CPU seconds for ``steps`` steps of ``sim``: on a machine shared with
+    other jobs, what the steps cost without the time the others ran (one thread: with
+    ``numerics.threads`` it adds the threads' times, which is not the wall clock's)."""
+    tick = time.process_time()
+    sim.run(steps)
+    return time.process_time() - tick
+
+
 @dataclass(frozen=True)
 class Trial:
     """One skin's measurement: its best time over the rounds and what the steps did."""

@@ -164,3 +164,13 @@ def test_an_auto_skin_is_not_exported_nor_run_on_a_system_built_by_hand(
     scene = granflow.load_scene("small_hopper", ["neighbours.skin=auto"])
     with pytest.raises(granflow.SceneError, match="neighbours.skin = 'auto'"):
         granflow.Simulation.from_system(System.build(scene, default_manager()))
+
+
+def test_the_cpu_clock_times_the_steps(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["tune", "small_hopper", "--skins", "0.3", "--steps", "20", "--rounds", "1"]
+    assert main([*args, "--warmup", "50", "--clock", "cpu"]) == 0
+    out = capsys.readouterr().out
+    assert "by the cpu clock" in out.splitlines()[0]
+    sim = granflow.Simulation(granflow.load_scene("small_hopper"))
+    sim.run(1)
+    assert tune.cpu_timed(sim, 50) > 0 and sim.step == 51

@@ -9,7 +9,7 @@ from pathlib import Path
 from ..errors import SceneError
 from ..scene import Scene
 from ..scene_text import to_toml
-from ..tune import LADDER, ROUNDS, STEPS, Tuning, tune
+from ..tune import LADDER, ROUNDS, STEPS, Tuning, cpu_timed, tune
 from .common import add_set_option
 
 
@@ -36,6 +36,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="steps run before the timing (default: a free fall over the height of the "
         "particles, so that they have landed, at most half the scene's steps)",
     )
+    parser.add_argument(
+        "--clock",
+        choices=["wall", "cpu"],
+        default="wall",
+        help="time by the wall clock (default) or by the process's CPU time, which other "
+        "jobs on a shared machine do not inflate (one thread only)",
+    )
     parser.add_argument("--write", type=Path, metavar="FILE", help="write the tuned scene here")
     parser.add_argument("--force", action="store_true", help="replace an existing --write FILE")
 
@@ -49,11 +56,12 @@ def handle(args: argparse.Namespace) -> int:
     if args.warmup is not None and args.warmup < 0:
         raise SceneError("--warmup", args.warmup, "must be >= 0")
     skins = None if args.skins is None else _ladder(args.skins)
-    tuning = tune(scene, skins, args.steps, args.rounds, args.warmup)
+    measure = cpu_timed if args.clock == "cpu" else None  # None: the wall clock
+    tuning = tune(scene, skins, args.steps, args.rounds, args.warmup, measure=measure)
     best = tuning.best
     print(
         f"{scene.name}: from step {tuning.warmup}, {best.steps} steps per skin, best of "
-        f"{tuning.rounds} alternating rounds"
+        f"{tuning.rounds} alternating rounds by the {args.clock} clock"
     )
     print("\n".join(tuning.table()))
     print(
@@ -63,7 +71,7 @@ def handle(args: argparse.Namespace) -> int:
     if args.write is not None:
         tuned = scene.with_overrides(**{"neighbours.skin": best.skin})
         args.write.parent.mkdir(parents=True, exist_ok=True)
-        args.write.write_text(_header(name, tuning) + to_toml(tuned.to_dict()), "utf-8")
+        args.write.write_text(_header(name, tuning, args.clock) + to_toml(tuned.to_dict()), "utf-8")
         print(f"-> {args.write}")
     return 0
 
@@ -91,13 +99,13 @@ def _check_target(path: Path, scene: str, force: bool) -> None:
         raise SceneError("--write", str(path), "exists (--force replaces it)")
 
 
-def _header(source: str, tuning: Tuning) -> str:
+def _header(source: str, tuning: Tuning, clock: str) -> str:
     """Comment lines saying where the skin came from, and the table it was chosen from."""
     lines = [
         f"# {source} with the neighbour list's skin chosen by granflow tune: "
         f"{tuning.best.skin:g} ({tuning.speedup:.2f}x the speed at {tuning.baseline:g})",
         f"# measured from step {tuning.warmup}, {tuning.best.steps} steps per skin, best of "
-        f"{tuning.rounds} alternating rounds, on the machine that ran it:",
+        f"{tuning.rounds} alternating rounds by the {clock} clock, on the machine that ran it:",
         *(f"#   {line}" for line in tuning.table()),
     ]
     return "\n".join(lines) + "\n\n"
