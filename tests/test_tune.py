@@ -104,11 +104,12 @@ def test_a_bad_skin_in_a_scene_is_one_line_and_exit_2(
 
 
 def test_auto_is_recorded_and_a_resume_and_a_rerun_keep_its_bits(
-    measured: list[float], tmp_path: Path
+    measured: list[float], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     first, resumed, rerun = tmp_path / "a", tmp_path / "b", tmp_path / "c"
     auto = ["run", "small_hopper", "--set", "neighbours.skin=auto", "--steps", "2000"]
     assert main([*auto, "--out", str(first)]) == 0
+    assert capsys.readouterr().out.startswith('neighbours.skin = "auto": 0.4, ')
     summary = json.loads((first / "summary.json").read_text())
     chosen = summary["neighbour_skin"]
     assert chosen == 0.4 == summary["skin_tuning"]["skin"]  # the stubbed curve's minimum

@@ -68,6 +68,14 @@ def handle(args: argparse.Namespace) -> int:
     with driver.prepared(lambda: _launch(args), force=args.force) as run:
         for message in run.warnings:
             warn(message)
+        tuning = run.simulation.skin_tuning
+        if tuning is not None:
+            print(
+                f'neighbours.skin = "auto": {tuning.best.skin:g}, {tuning.speedup:.2f}x the '
+                f"speed at {tuning.baseline:g} from step {tuning.warmup} of a copy "
+                "(summary.json keeps the trials)",
+                flush=True,
+            )
         live = _live_viewer(run, args.view) if args.view else None
         watching = [Progress(run.steps)] if not args.quiet and sys.stderr.isatty() else []
         summary = run.go(observers=watching)
