@@ -1,0 +1,157 @@
+"""Stability limits with rotation: the tangential laws act on a contact's slip, which a
+spinning disc changes through its inertia as well as its mass.
+
+A disc on a floor line wall under gravity (a soft Hooke contact, always shut) is given a
+sliding speed; its slip v_t + r omega relaxes, under a tangential force F, at the rate
+F (1/m + r l / I) = (F/m) (1 + m r l / I), l = r - xi/2: 3.5 times the sliding rate for
+sphere inertia, 3 times for a disc's. A tangential spring k_s oscillates at
+sqrt((k_s/m) (1 + m r l / I)) and a viscous shear gamma_s relaxes the slip at
+gamma_s (1 + m r l / I). The limits are measured by bisection, as
+``test_stability_extremes`` measures them without rotation: a run is unstable when the
+slip grows past its start or turns non-finite within 1,200 steps.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+from test_stability_extremes import scene
+
+import granflow
+from granflow.rotation import INERTIA
+
+INERTIAS = (None, "disc", "sphere")  # None: no [rotation]
+SLIDE = 1e-3  # the disc's starting speed along the floor, d0/s
+K_NORMAL = 100.0  # the floor's Hooke spring: static overlap 0.1 d0
+
+
+def sliding_disc(
+    integrator: str, inertia: str | None, dt: float, tangential: dict[str, Any]
+) -> granflow.Scene:
+    """A d0 disc resting on a floor (Hooke k = 100 under g = 10), sliding at ``SLIDE``,
+    the ``tangential`` laws alone on its slip, with ``[rotation]`` of ``inertia``."""
+    tables: dict[str, Any] = {
+        "scene": {"dt": dt},
+        "walls": {"model": "line_wall", "segments": [{"a": [-50.0, 0.0], "b": [50.0, 0.0]}]},
+        "particles": {
+            "positions": [[0.0, 0.4]],
+            "velocities": [[SLIDE, 0.0]],
+            "start_overlap": 0.15,
+        },
+        "forces": {"hooke": {"k": K_NORMAL}, **tangential},
+        "integrator": {"name": integrator},
+        "stability": {"preflight": "off", "check_every": 10**9},
+    }
+    if inertia is not None:
+        tables["rotation"] = {"inertia": inertia}
+    return scene(**tables)
+
+
+def slip_grows(sc: granflow.Scene, steps: int = 1200) -> bool:
+    """True when the disc's slip speed (its sliding and its spin at its radius, each
+    bounded by what they were given) grows past twice its start or turns non-finite."""
+    sim = granflow.Simulation(sc)
+    sim.start()
+    r = 0.5 * float(sim.state.diam[0])
+    for _ in range(steps // 100):
+        sim.run(100)
+        speed = abs(complex(sim.state.vel[0]).real)
+        spin = abs(float(sim.state.omega[0])) * r if sim.state.spinning else 0.0
+        if not (np.isfinite(speed) and np.isfinite(spin)) or max(speed, spin) > 2 * SLIDE:
+            return True
+    return False
+
+
+def shear_limit(integrator: str, inertia: str | None) -> float:
+    """Largest gamma_s dt (within 1 %) at which the sliding disc's slip does not grow."""
+    dt = 2e-4
+    lo, hi = 0.02, 4.0
+    while hi - lo > 0.01 * lo:
+        mid = 0.5 * (lo + hi)
+        sc = sliding_disc(integrator, inertia, dt, {"viscous_shear": {"gamma_s": mid / dt}})
+        lo, hi = (lo, mid) if slip_grows(sc) else (mid, hi)
+    return lo
+
+
+def spring_limit(integrator: str, inertia: str | None, k_s: float = 1e5) -> float:
+    """Largest sqrt(k_s / m) dt (within 1 %) at which the disc on an uncapped Cundall
+    spring (mu = 1e6) does not grow."""
+    lo, hi = 0.02, 4.0
+    omega = math.sqrt(k_s)  # the disc's mass is 1
+    while hi - lo > 0.01 * lo:
+        mid = 0.5 * (lo + hi)
+        laws = {"cundall": {"k_s": k_s, "mu": 1e6}}
+        sc = sliding_disc(integrator, inertia, mid / omega, laws)
+        lo, hi = (lo, mid) if slip_grows(sc) else (mid, hi)
+    return lo
+
+
+def preflight_limits(integrator: str, inertia: str | None) -> tuple[float, float]:
+    """The pre-flight's dt_limit for the sliding disc, as gamma_s dt (viscous shear of
+    gamma_s = 100) and as sqrt(k_s / m) dt (Cundall, k_s = 1e5)."""
+    shear = sliding_disc(integrator, inertia, 2e-4, {"viscous_shear": {"gamma_s": 100.0}})
+    spring = sliding_disc(integrator, inertia, 2e-4, {"cundall": {"k_s": 1e5, "mu": 1e6}})
+    shear_dt = granflow.Simulation(shear).preflight.dt_limit
+    spring_dt = granflow.Simulation(spring).preflight.dt_limit
+    return 100.0 * shear_dt, math.sqrt(1e5) * spring_dt
+
+
+# Measured (1 % bisection), gamma_s dt and sqrt(k_s / m) dt; the static overlap of 0.1 d0
+# makes m r l / I 1.8 (disc) and 2.25 (sphere):
+#   velocity Verlet      no rotation 1.99, 1.99; disc 0.716, 1.19; sphere 0.615, 1.11
+#   semi-implicit Euler  no rotation 1.99, 1.01; disc 0.712, 0.634; sphere 0.615, 0.580
+#   gear5                no rotation 0.165, 0.572; disc 0.0589, 0.341; sphere 0.0506, 0.317
+def slip_factor(inertia: str | None) -> float:
+    """1 + m r l / I for the sliding disc (1 without rotation)."""
+    if inertia is None:
+        return 1.0
+    r, xi = 0.5, 10.0 / K_NORMAL
+    return 1.0 + r * (r - 0.5 * xi) / (INERTIA[inertia] * r * r)
+
+
+@pytest.mark.parametrize("inertia", INERTIAS)
+@pytest.mark.parametrize("integrator", ["velocity_verlet", "semi_implicit_euler", "gear5"])
+def test_shear_limit_with_rotation_is_within_the_preflight(
+    integrator: str, inertia: str | None
+) -> None:
+    """A viscous shear relaxes a spinning disc's slip 1 + m r l / I times faster: the
+    measured gamma_s dt limit falls by that factor (within 2 %), and the pre-flight's limit
+    is never more optimistic than the measured one and within its dense-packing factor
+    (3, and the 1 + m r^2 / I it takes against 1 + m r l / I) of it."""
+    measured = shear_limit(integrator, inertia)
+    unspun = {"velocity_verlet": 2.0, "semi_implicit_euler": 2.0, "gear5": 0.165}[integrator]
+    assert measured == pytest.approx(unspun / slip_factor(inertia), rel=0.02)
+    estimate = preflight_limits(integrator, inertia)[0]
+    assert estimate <= 1.02 * measured, (measured, estimate)
+    assert estimate >= measured / 3.6, (measured, estimate)
+
+
+@pytest.mark.parametrize("inertia", INERTIAS)
+@pytest.mark.parametrize(
+    "integrator",
+    [
+        "velocity_verlet",
+        "gear5",
+        pytest.param(
+            "semi_implicit_euler",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="its Cundall spring holds only to sqrt(k_s/m) dt = 1.0 against a wall "
+                "(rotation or not), where the pre-flight allows 1.41",
+            ),
+        ),
+    ],
+)
+def test_spring_limit_with_rotation_is_within_the_preflight(
+    integrator: str, inertia: str | None
+) -> None:
+    """A Cundall spring on a spinning disc's slip oscillates sqrt(1 + m r l / I) times
+    faster; the pre-flight's limit is never more optimistic than the measured one."""
+    measured = spring_limit(integrator, inertia)
+    if integrator == "velocity_verlet":
+        assert measured == pytest.approx(2.0 / math.sqrt(slip_factor(inertia)), rel=0.02)
+    estimate = preflight_limits(integrator, inertia)[1]
+    assert estimate <= 1.02 * measured, (measured, estimate)
