@@ -35,7 +35,8 @@ def preflight_of(system: System, engine: Engine) -> Preflight:
     speed = math.sqrt(2.0 * scene.gravity * span) + float(np.abs(s.vel).max(initial=0.0))
     speed = max(speed, 1e-6)
     m_min = float(s.mass.min(initial=system.masses(np.array([scene.d0]))[0]))
-    return estimate(engine.force_laws, engine.integrator, scene.dt, 0.5 * m_min, speed)
+    inertia = None if engine.rotation is None else engine.rotation.factor
+    return estimate(engine.force_laws, engine.integrator, scene.dt, 0.5 * m_min, speed, inertia)
 
 
 class StabilityChecks:

@@ -4,6 +4,11 @@ speed are ``granflow.checks``, the energy budget ``granflow.energy``).
 Before a run the force laws report the collision time and peak stiffness of a head-on
 impact at the scene's characteristic speed (free fall over its height, or its fastest
 particle); from them come the steps per collision and the integrator's stable dt.
+
+With rotation a tangential law acts on the slip v_t + r omega, which a force changes through
+the inertia as well as the mass: its stiffness and damping count 1 + m r^2 / I times (the
+slip of a disc against a wall; 3.5 for spheres' inertia, 3 for discs'), and a rolling law's
+damping, on the spin alone, m r^2 / I times.
 """
 
 from __future__ import annotations
@@ -43,10 +48,12 @@ def estimate(
     dt: float,
     m_eff: float,
     speed: float,
+    inertia: float | None = None,
 ) -> Preflight:
     """Steps per collision and stable dt for the given laws at impact ``speed``: the elastic
     limit ``stability_limit / omega`` and the damping limit ``damping_limit / (3 gamma)``
-    of the integrator, whichever is smaller."""
+    of the integrator, whichever is smaller; ``inertia`` is I / (m r^2) where the
+    particles spin (None: they do not)."""
     report = Preflight(speed=speed, m_eff=m_eff)
     for law in laws:
         overrides = (
@@ -65,16 +72,17 @@ def estimate(
                 "passive = True (that it only stores energy in repulsive contacts or takes "
                 "it away), so this run is not checked for runaway energy"
             )
-    scales = [s for law in laws if (s := law.collision_scales(m_eff, speed)) is not None]
+    scales = [(s, law) for law in laws if (s := law.collision_scales(m_eff, speed)) is not None]
     limits: list[float] = []
     if scales:
-        t_c = min(s[0] for s in scales)
-        stiffness = sum(s[1] for s in scales)
+        t_c = min(s[0] for s, _ in scales)
+        stiffness = sum(s[1] * slip_factor(law, inertia) for s, law in scales)
         report.collision_time = t_c
         report.steps_per_collision = t_c / dt
         omega = math.sqrt(stiffness / m_eff)
         limits.append(integrator.stability_limit / omega)
-    rate = DENSE_DAMPING_FACTOR * max((law.damping_rate() for law in laws), default=0.0)
+    rates = (law.damping_rate() * slip_factor(law, inertia) for law in laws)
+    rate = DENSE_DAMPING_FACTOR * max(rates, default=0.0)
     if rate > 0:
         limits.append(integrator.damping_limit / rate)
     if limits:
@@ -110,3 +118,12 @@ def estimate(
                 f"({report.suggested_basis})"
             )
     return report
+
+
+def slip_factor(law: ForceLaw, inertia: float | None) -> float:
+    """How much faster ``law`` acts with rotation of I / (m r^2) = ``inertia``: 1 + m r^2 / I
+    for a tangential law (on the slip: the mass and the spin at the radius), m r^2 / I for a
+    rolling one (on the spin alone), 1 for a normal law or without rotation."""
+    if inertia is None or not law.phase.startswith("tangential"):
+        return 1.0
+    return 1.0 / inertia if law.rolling else 1.0 + 1.0 / inertia
