@@ -370,6 +370,33 @@ def test_frames_carry_the_spin_where_the_run_rotates(tmp_path: Path) -> None:
     assert all(f.omega is None for f in read_record(tmp_path / "off" / "run.mcap").frames())
 
 
+def test_the_statistics_keep_the_spins_energy_apart_where_the_run_rotates() -> None:
+    """With rotation the statistics add ``rotational_energy``, I omega^2 / 2 of the particles
+    in play, beside ``kinetic_energy``, which stays translational: together they are the
+    energy check's kinetic energy. Without rotation the statistics are the five of before."""
+    from granflow.energy import kinetic
+    from granflow.record.memory import MemoryRecord
+
+    scene = granflow.load_scene("small_hopper", ["rotation={}"]).with_overrides(observers={})
+    record = MemoryRecord(every=1000)
+    sim = granflow.Simulation(scene, observers=[record])
+    sim.run(4000)
+    last = list(record.statistics())[-1]
+    s = sim.state
+    assert last.step == sim.step == 4000
+    spin = 0.5 * np.sum(s.omega[s.alive] ** 2 / s.inv_inertia[s.alive])
+    translation = 0.5 * np.sum(s.mass[s.alive] * np.abs(s.vel[s.alive]) ** 2)
+    assert last.values["rotational_energy"] == pytest.approx(spin, rel=1e-12) and spin > 0
+    assert last.values["kinetic_energy"] == pytest.approx(translation, rel=1e-12)
+    assert spin + translation == pytest.approx(kinetic(s), rel=1e-12)
+    plain = granflow.load_scene("small_hopper").with_overrides(observers={})
+    record = MemoryRecord(every=1000)
+    granflow.Simulation(plain, observers=[record]).run(1000)
+    assert {tuple(x.values) for x in record.statistics()} == {
+        ("particles", "discharged", "kinetic_energy", "max_overlap_ratio", "contacts")
+    }
+
+
 def test_the_rerun_view_colours_by_spin() -> None:
     """Clockwise dark, counter-clockwise bright, at rest between; a frame of a run without
     rotation is at rest throughout."""

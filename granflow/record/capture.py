@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..energy import spin_energy
 from ..scene_keys import UNITS
 from .jsonable import dumps
 from .model import Frame, RunInfo, Statistics
@@ -26,26 +27,24 @@ def frame_of(simulation: Any) -> Frame:
 
 
 def statistics_of(simulation: Any) -> Statistics:
-    """Particles in the hopper, discharged, kinetic energy, largest overlap and contacts,
-    now (the outflow rate needs the previous sample: the recorder adds it)."""
+    """Particles in the hopper, discharged, kinetic energy (translational), largest overlap
+    and contacts, now, and where the particles spin their rotational kinetic energy (the
+    outflow rate needs the previous sample: the recorder adds it)."""
     s = simulation.state
     alive = s.alive
     speed2 = np.abs(s.vel[alive]) ** 2
     groups = simulation.engine.contact_groups
     contacts = sum(int(np.count_nonzero(g.touch)) for g in groups if g.size)
-    return Statistics(
-        simulation.step,
-        simulation.time,
-        {
-            "particles": float(np.count_nonzero(alive)),
-            "discharged": float(simulation.event_counts["discharged"]),
-            "kinetic_energy": float(0.5 * np.sum(s.mass[alive] * speed2)),
-            "max_overlap_ratio": (
-                simulation.engine.current_overlap() / simulation.system.mean_diameter
-            ),
-            "contacts": float(contacts),
-        },
-    )
+    values = {
+        "particles": float(np.count_nonzero(alive)),
+        "discharged": float(simulation.event_counts["discharged"]),
+        "kinetic_energy": float(0.5 * np.sum(s.mass[alive] * speed2)),
+        "max_overlap_ratio": simulation.engine.current_overlap() / simulation.system.mean_diameter,
+        "contacts": float(contacts),
+    }
+    if s.spinning:
+        values["rotational_energy"] = spin_energy(s, alive)
+    return Statistics(simulation.step, simulation.time, values)
 
 
 def line_walls_of(simulation: Any) -> np.ndarray:

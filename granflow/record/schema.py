@@ -17,7 +17,10 @@ time in nanoseconds, its sequence number the step modulo 2**32):
   whenever the set changes (a gate that opens).
 - ``/granflow/events``: JSON events ``{id, type, step, t, ids, ...}``.
 - ``/granflow/stats``: JSON scalar statistics ``{step, t, particles, discharged,
-  outflow_rate, kinetic_energy, max_overlap_ratio, contacts}``.
+  outflow_rate, kinetic_energy, max_overlap_ratio, contacts}``; ``kinetic_energy`` is
+  translational, and a run with rotation adds ``rotational_energy`` (I omega^2 / 2), which
+  the schema admits as one of its additional numbers, so that a run without rotation writes
+  the same schema and rows as before.
 - ``/granflow/measurements/TOPIC``: JSON ``{step, t, ...}``, what observers publish
   (``Simulation.publish``), one channel per topic, opened when first used.
 - Metadata ``granflow.run`` (run id, granflow version, units, the scene as JSON, the
