@@ -47,20 +47,28 @@ def test_every_ensemble_plans_with_the_probe_and_the_jam_stop() -> None:
     assert long["steps"] * long["scene"]["scene"]["dt"] >= 300  # a decade of spectrum
     no_friction = plan(next(e for e in ENSEMBLES if e.label == "fig3_no_friction").spec())[0]
     assert "cundall" not in no_friction["scene"]["forces"]
+    rotation = plan(next(e for e in ENSEMBLES if e.label == "fig1_rotation").spec())
+    assert [t["seed"] for t in rotation] == list(range(1, 9))
+    assert all(t["scene"]["rotation"] == {"inertia": "sphere"} for t in rotation)
+    assert (
+        "rotation" not in plan(next(e for e in ENSEMBLES if e.label == "fig1").spec())[0]["scene"]
+    )
 
 
 def test_reproduce_quick_writes_table_json_and_figures(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
     out, runs = tmp_path / "results", tmp_path / "runs"
     args = ["reproduce", "--quick", "--workers", "2", "--out", str(out), "--runs", str(runs)]
-    args += ["--only", "fig1", "--only", "fig4", "--only", "waves"]
+    args += ["--only", "fig1", "--only", "fig1_rotation", "--only", "fig4", "--only", "waves"]
     assert main(args) == 0
     table = (out / "results.md").read_text()
     assert "Mode: **quick**" in table
     assert "holes near the outlet travel upwards" in table and "θ = 150°" in table
+    assert 'Rotation: "omission of the rotational degree of freedom' in table
     results = json.loads((out / "results.json").read_text())
     assert results["mode"] == "quick"
-    assert set(results["claims"]) == {"fig1", "waves"}
+    assert set(results["claims"]) == {"fig1", "rotation", "waves"}
+    assert results["claims"]["rotation"]["on"]["seeds"] == [1, 2]
     assert results["claims"]["fig1"]["seeds"] == [1, 2]
     assert set(results["claims"]["waves"]) == {"10", "30"}
     assert [s["seed"] for s in results["fig4"]["seeds"]] == [1, 2]
@@ -114,6 +122,41 @@ def test_fig1_numbers_over_seeds() -> None:
     assert n["discharge_rate_fit_err"] == 4.0
     assert n["left_at_140k"] == pytest.approx(60.0) and n["left_at_100k"] == pytest.approx(460)
     assert n["flowing_at_140k"] == 2
+
+
+def test_the_rotation_row_pairs_the_seeds_and_agrees_within_two_combined_errors() -> None:
+    """The rotation claim: each variant's rate over its seeds, the difference paired over
+    the seeds both measured, and "reproduced" only when the two rates agree within two
+    combined seed errors."""
+    from granflow.paper import Reproduction, claims
+    from granflow.paper.numbers import claim_numbers
+
+    def ensemble(rates: list[float | None]) -> RunResult:
+        runs = [
+            {
+                "summary": {"steps": 140000, "simulated_time": 28.0, "particles_remaining": 0},
+                "analysis": {"discharge_rate": rate, "flowing_at_end": False},
+            }
+            for rate in rates
+        ]
+        return _result(runs)
+
+    def row(off: list[float | None], on: list[float | None]) -> tuple[dict[str, Any], str]:
+        done = Reproduction({"fig1": ensemble(off), "fig1_rotation": ensemble(on)}, {})
+        numbers = claim_numbers(done)
+        rotation = [r for r in claims(done, numbers) if r["claim"].startswith("Rotation")]
+        assert len(rotation) == 1
+        return numbers["rotation"], rotation[0]["verdict"]
+
+    n, verdict = row([48.0, 50.0, 52.0, 46.0], [80.0, 84.0, 82.0, None])
+    assert n["paired_seeds"] == [1, 2, 3]
+    assert n["rate_difference"] == pytest.approx(32.0)
+    assert n["rate_difference_sem"] == pytest.approx(2.0 / math.sqrt(3))
+    assert n["on"]["discharge_rate"] == pytest.approx(82.0) and n["on"]["runs"] == 4
+    assert verdict == "not reproduced for the discharge rate"
+    assert row([48.0, 50.0, 52.0], [49.0, 51.0, 53.0])[1] == "reproduced"  # 1 < 2 x 1.63
+    assert row([48.0, 50.0, 52.0], [54.0, 56.0, 58.0])[1] == "not reproduced for the discharge rate"
+    assert row([48.0], [80.0])[1] == "not decidable"  # one seed: no seed error
 
 
 def test_spectrum_numbers_leave_out_jammed_runs_and_combine_the_errors() -> None:

@@ -25,6 +25,7 @@ from .numbers import (
     seconds,
     seeds_text,
 )
+from .rotation import rotation_claim
 from .runs import JAM_AFTER, Reproduction
 
 PAPER_FIG4_REMAINING = 314  # Fig. 4: particles left at theta = 150 degrees
@@ -81,6 +82,7 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             ["fig1"],
             "fig1_snapshots.png",
         )
+    rotation_claim(numbers, add)
     waves_claim(done, numbers, add)
     if "spectrum" in numbers:
         spectrum_claim(numbers["spectrum"], add)

@@ -100,6 +100,23 @@ def fig1_numbers(result: RunResult) -> dict[str, Any]:
     }
 
 
+def rotation_numbers(off: RunResult, on: RunResult) -> dict[str, Any]:
+    """fig1 without rotation and with it: each one's ``fig1_numbers``, and the discharge
+    rate with rotation less the rate without, paired over the seeds both measured."""
+    rates = [
+        {r["seed"]: r["analysis"].get("discharge_rate") for r in result.ok} for result in (off, on)
+    ]
+    seeds = sorted(s for s in rates[0].keys() & rates[1].keys() if all(number(x[s]) for x in rates))
+    paired = Estimate.of([rates[1][s] - rates[0][s] for s in seeds])
+    return {
+        "off": fig1_numbers(off),
+        "on": fig1_numbers(on),
+        "paired_seeds": seeds,
+        "rate_difference": paired.mean,
+        "rate_difference_sem": paired.sem,
+    }
+
+
 def spectrum_numbers(result: RunResult) -> dict[str, Any]:
     """Fig. 3: the low-band slope over the seeds that did not jam and whose band was wide
     enough; its error from the seed scatter and the band edges in quadrature (each part
@@ -208,6 +225,8 @@ def claim_numbers(done: Reproduction) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if "fig1" in done.ensembles:
         out["fig1"] = fig1_numbers(done.ensembles["fig1"])
+    if "fig1" in done.ensembles and "fig1_rotation" in done.ensembles:
+        out["rotation"] = rotation_numbers(done.ensembles["fig1"], done.ensembles["fig1_rotation"])
     if "fig3" in done.ensembles:
         out["spectrum"] = spectrum_numbers(done.ensembles["fig3"])
     if "waves" in done.studies:

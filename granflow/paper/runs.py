@@ -97,6 +97,15 @@ def _dt_ensemble(label: str, dt: float) -> Ensemble:
 SPECTRUM_SECONDS = 340.0  # a steady probe series of about 335 s: one decade below transit
 ENSEMBLES = [
     Ensemble("fig1", "fig1", seeds=tuple(range(1, 9)), remaining_at=(100_000,)),
+    Ensemble(
+        "fig1_rotation",
+        "fig1",
+        seeds=tuple(range(1, 9)),
+        set={"rotation.inertia": "sphere"},
+        remaining_at=(100_000,),
+        notes="fig1 with rotation (spheres' inertia), against fig1 without: the paper's "
+        "'omission of the rotational degree of freedom'",
+    ),
     Ensemble("fig2", "fig2"),
     Ensemble(
         "fig3",

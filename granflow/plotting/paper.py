@@ -49,6 +49,7 @@ COPIES = {  # run label, figure of its analysis -> name in the results folder
     ("fig3", "probe_density.png"): "fig3_probe_density.png",
     ("fig4", "snapshots.png"): "fig4_stagnant.png",
     ("fig1", "outflow.png"): "fig1_outflow.png",
+    ("fig1_rotation", "outflow.png"): "fig1_rotation_outflow.png",
 }
 
 
