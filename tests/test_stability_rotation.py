@@ -51,18 +51,24 @@ def sliding_disc(
 
 
 def slip_grows(sc: granflow.Scene, steps: int = 1200) -> bool:
-    """True when the disc's slip speed (its sliding and its spin at its radius, each
-    bounded by what they were given) grows past twice its start or turns non-finite."""
+    """True when the disc's slip (the larger of its sliding speed and its spin at its
+    radius) grows by more than 1.5x from the first to the last quarter of the run, passes
+    ten times its start (past it the disc leaves the floor, and the growth stops), or turns
+    non-finite: ``test_stability_extremes.grows`` for the slip. A stable symplectic Euler
+    oscillation swings to 1 / sqrt(1 - (omega dt / 2)^2) times its start, 7 at 1.98."""
     sim = granflow.Simulation(sc)
     sim.start()
     r = 0.5 * float(sim.state.diam[0])
-    for _ in range(steps // 100):
-        sim.run(100)
+    slip = []
+    for _ in range(steps):
+        sim.run(1)
         speed = abs(complex(sim.state.vel[0]).real)
-        spin = abs(float(sim.state.omega[0])) * r if sim.state.spinning else 0.0
-        if not (np.isfinite(speed) and np.isfinite(spin)) or max(speed, spin) > 2 * SLIDE:
-            return True
-    return False
+        slip.append(max(speed, abs(float(sim.state.omega[0])) * r if sim.state.spinning else 0.0))
+    a = np.asarray(slip)
+    quarter = steps // 4
+    if not np.isfinite(a).all() or a.max() > 10 * SLIDE:
+        return True
+    return bool(a[-quarter:].max() > 1.5 * a[:quarter].max())
 
 
 def shear_limit(integrator: str, inertia: str | None) -> float:
@@ -102,7 +108,7 @@ def preflight_limits(integrator: str, inertia: str | None) -> tuple[float, float
 # Measured (1 % bisection), gamma_s dt and sqrt(k_s / m) dt; the static overlap of 0.1 d0
 # makes m r l / I 1.8 (disc) and 2.25 (sphere):
 #   velocity Verlet      no rotation 1.99, 1.99; disc 0.716, 1.19; sphere 0.615, 1.11
-#   semi-implicit Euler  no rotation 1.99, 1.01; disc 0.712, 0.634; sphere 0.615, 0.580
+#   semi-implicit Euler  no rotation 1.99, 1.90; disc 0.712, 1.17; sphere 0.615, 1.08
 #   gear5                no rotation 0.165, 0.572; disc 0.0589, 0.341; sphere 0.0506, 0.317
 def slip_factor(inertia: str | None) -> float:
     """1 + m r l / I for the sliding disc (1 without rotation)."""
@@ -130,21 +136,7 @@ def test_shear_limit_with_rotation_is_within_the_preflight(
 
 
 @pytest.mark.parametrize("inertia", INERTIAS)
-@pytest.mark.parametrize(
-    "integrator",
-    [
-        "velocity_verlet",
-        "gear5",
-        pytest.param(
-            "semi_implicit_euler",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="its Cundall spring holds only to sqrt(k_s/m) dt = 1.0 against a wall "
-                "(rotation or not), where the pre-flight allows 1.41",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("integrator", ["velocity_verlet", "semi_implicit_euler", "gear5"])
 def test_spring_limit_with_rotation_is_within_the_preflight(
     integrator: str, inertia: str | None
 ) -> None:
