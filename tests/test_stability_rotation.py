@@ -71,6 +71,34 @@ def slip_grows(sc: granflow.Scene, steps: int = 1200) -> bool:
     return bool(a[-quarter:].max() > 1.5 * a[:quarter].max())
 
 
+def spinning_disc(integrator: str, inertia: str, gamma_r_dt: float) -> granflow.Simulation:
+    """The disc at rest on the floor, spinning at SLIDE / r, a rolling damping of
+    gamma_r = gamma_r_dt / dt alone on its spin (mu_r = 0), started."""
+    dt = 2e-4
+    laws = {"rolling_resistance": {"mu_r": 0.0, "gamma_r": gamma_r_dt / dt}}
+    sim = granflow.Simulation(sliding_disc(integrator, inertia, dt, laws))
+    sim.start()
+    sim.state.vel[0] = 0.0
+    sim.state.omega[0] = SLIDE / 0.5
+    return sim
+
+
+def rolling_limit(integrator: str, inertia: str) -> float:
+    """Largest gamma_r dt (within 1 %) at which the spinning disc's spin does not grow."""
+    lo, hi = 0.02, 4.0
+    while hi - lo > 0.01 * lo:
+        mid = 0.5 * (lo + hi)
+        sim = spinning_disc(integrator, inertia, mid)
+        spin = []
+        for _ in range(1200):
+            sim.run(1)
+            spin.append(abs(float(sim.state.omega[0])))
+        a = np.asarray(spin)
+        grew = not np.isfinite(a).all() or a[-300:].max() > 1.5 * a[:300].max()
+        lo, hi = (lo, mid) if grew else (mid, hi)
+    return lo
+
+
 def shear_limit(integrator: str, inertia: str | None) -> float:
     """Largest gamma_s dt (within 1 %) at which the sliding disc's slip does not grow."""
     dt = 2e-4
@@ -147,3 +175,18 @@ def test_spring_limit_with_rotation_is_within_the_preflight(
         assert measured == pytest.approx(2.0 / math.sqrt(slip_factor(inertia)), rel=0.02)
     estimate = preflight_limits(integrator, inertia)[1]
     assert estimate <= 1.02 * measured, (measured, estimate)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the unstable runs overflow
+@pytest.mark.parametrize("inertia", ["disc", "sphere"])
+def test_rolling_damping_limit_is_within_the_preflight(inertia: str) -> None:
+    """A rolling damping gamma_r on a disc spinning against a wall (R = r, m_eff = m) slows
+    the spin at gamma_r m r^2 / I: velocity Verlet holds to gamma_r dt = 2 I / (m r^2)
+    (1.0 for a disc, 0.8 for a sphere), and the pre-flight, which counts the law's rate
+    m r^2 / I times, stays below."""
+    measured = rolling_limit("velocity_verlet", inertia)
+    assert measured == pytest.approx(2.0 * INERTIA[inertia], rel=0.02)
+    sim = spinning_disc("velocity_verlet", inertia, 0.1)
+    estimate = 0.1 * sim.preflight.dt_limit / sim.dt  # gamma_r dt at the pre-flight's limit
+    assert estimate <= 1.02 * measured, (measured, estimate)
+    assert estimate == pytest.approx(2.0 * INERTIA[inertia] / 3.0)  # the dense factor 3
