@@ -24,10 +24,13 @@ _CMAP_RGB = np.array(
 
 # -- colours --------------------------------------------------------------------------------
 def colormap(values: np.ndarray) -> np.ndarray:
-    """(N, 3) uint8 colours for ``values`` in [0, 1] (clipped), viridis-like."""
-    v = np.clip(np.nan_to_num(np.asarray(values, np.float64)), 0.0, 1.0)
-    rgb = np.stack([np.interp(v, _CMAP_AT, _CMAP_RGB[:, c]) for c in range(3)], axis=-1)
-    return np.rint(rgb).astype(np.uint8)
+    """(N, 3) uint8 colours for ``values`` in [0, 1] (clipped, NaN as 0), viridis-like."""
+    v = np.clip(np.asarray(values, np.float64), 0.0, 1.0)  # a new array; infinities clipped
+    np.copyto(v, 0.0, where=np.isnan(v))
+    rgb = np.empty((len(v), 3))
+    for c in range(3):
+        rgb[:, c] = np.interp(v, _CMAP_AT, _CMAP_RGB[:, c])
+    return np.rint(rgb, out=rgb).astype(np.uint8)
 
 
 def neighbour_counts(
