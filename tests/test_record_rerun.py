@@ -384,3 +384,48 @@ def test_statistics_sent_in_batches_are_the_rows_logged_one_by_one(
         assert sorted(values) == [s.step for s in stats]
         assert values == _column(converted, entity, "Scalars:scalars")
         assert _times(live, entity) == _times(converted, entity)
+
+
+@pytest.mark.parametrize("n", [0, 5])
+def test_points_batches_are_the_archetypes(n: int) -> None:
+    """A frame's particles go as component batches made directly: the same descriptors and
+    arrays as the ``Points2D`` archetype's."""
+    rng = np.random.default_rng(n)
+    xy = rng.normal(size=(n, 2)).astype(np.float32)
+    radii = rng.random(n).astype(np.float32)
+    colours = rng.integers(0, 256, (n, 3)).astype(np.uint8)
+    want = rr.Points2D(xy, radii=radii, colors=colours).as_component_batches()
+    got = rl.points_batches(xy, radii, colours)
+    assert len(got) == len(want) == 3
+    for g, w in zip(got, want, strict=True):
+        assert g.component_descriptor() == w.component_descriptor()
+        assert g.as_arrow_array().equals(w.as_arrow_array())
+
+
+def test_colour_bar_labels_stand_at_static_anchors(live_run: tuple[Path, MemoryRecord]) -> None:
+    """The labels' places are logged once, static, above and below the bar; each frame logs
+    its two texts alone."""
+    path, keep = live_run
+    assert keep.info is not None
+    chunks = _chunks(path, "/" + rl.LEGEND_LABELS)
+    static = [c.to_record_batch() for c in chunks if c.is_static]
+    assert len(static) == 1 and "Points2D:labels" not in static[0].schema.names
+    bottom, top = layout.legend_ends(keep.info)  # type: ignore[misc]
+    offset = layout.LABEL_OFFSET * (top - bottom)
+    at = np.array([top + offset, bottom - offset])
+    want = np.column_stack((at.real, at.imag)).astype(np.float32).tolist()
+    assert static[0].column("Points2D:positions").to_pylist() == [want]
+    assert static[0].column("Points2D:show_labels").to_pylist() == [[True]]
+    for chunk in chunks:
+        if not chunk.is_static:
+            names = set(chunk.to_record_batch().schema.names)
+            assert "Points2D:labels" in names and "Points2D:positions" not in names
+
+
+def test_colormap_clips_and_takes_nan_as_zero() -> None:
+    dark, middle, bright = colors._CMAP_RGB[[0, 2, 4]].astype(np.uint8)
+    got = colors.colormap(np.array([np.nan, np.inf, -np.inf, -0.5, 0.0, 0.5, 1.0, 2.0]))
+    assert got.dtype == np.uint8 and got.shape == (8, 3)
+    want = [dark, bright, dark, dark, dark, middle, bright, bright]
+    np.testing.assert_array_equal(got, np.array(want))
+    assert colors.colormap(np.empty(0)).shape == (0, 3)

@@ -11,7 +11,7 @@ Entity paths (all under one recording):
 - ``world/walls/lines``: ``LineStrips2D``, one two-point strip per line wall, logged
   whenever the set of line walls changes (gates come and go).
 - ``world/legend/bar``: a static colour bar to the right of the walls; ``world/legend/labels``:
-  ``Points2D`` whose labels give the values at its ends, one row per frame.
+  ``Points2D`` at its ends (static) whose labels give the values there, one row per frame.
 - ``stats/NAME``: ``Scalars``, one entity per statistic.
 - ``measurements/TOPIC/NAME``: ``Scalars`` of the numbers observers publish.
 - ``events``: ``TextLog``, one line per event.
@@ -78,6 +78,7 @@ SERIES_RGB = np.array(
 
 
 _path_part = rr.escape_entity_path_part  # a name as one part of an entity path
+_SCALARS = rr.Scalars.descriptor_scalars()  # the column of a statistic's values
 
 
 def set_time(rec: rr.RecordingStream, step: int, t: float) -> None:
@@ -202,12 +203,24 @@ def log_run_info(
             rr.LineStrips2D(strips, colors=steps, radii=0.5 * layout.BAR_WIDTH),
             static=True,
         )
+        rec.log(
+            LEGEND_LABELS,
+            rr.Points2D(_xy(_label_anchors(ends)), radii=0.0, show_labels=True),
+            static=True,
+        )
     text = json.dumps(
         {"run_id": info.run_id, "version": info.version, "units": info.units, "scene": info.scene},
         indent=2,
         default=str,
     )
     rec.log(RUN, rr.TextDocument(text, media_type="text/plain"), static=True)
+
+
+def _label_anchors(ends: tuple[complex, complex]) -> np.ndarray:
+    """Where the colour bar's two labels stand: above its top and below its bottom."""
+    bottom, top = ends
+    offset = layout.LABEL_OFFSET * (top - bottom)
+    return np.array([top + offset, bottom - offset])
 
 
 def log_line_walls(rec: rr.RecordingStream, segments: np.ndarray) -> None:
@@ -237,31 +250,41 @@ class FrameStyle:
         return cls(color_by, speed_scale, info.units, layout.legend_ends(info))
 
 
+_POSITIONS = rr.Points2D.descriptor_positions()
+_RADII = rr.Points2D.descriptor_radii()
+_COLORS = rr.Points2D.descriptor_colors()
+_LABELS = rr.Points2D.descriptor_labels()
+
+
+def points_batches(
+    xy: np.ndarray, radii: np.ndarray, colours: np.ndarray
+) -> list[rr.DescribedComponentBatch]:
+    """The component batches of ``Points2D(xy, radii=radii, colors=colours)``, made
+    directly (a third of the archetype's cost: a frame makes one every time)."""
+    return [
+        rr.components.Position2DBatch(xy).described(_POSITIONS),
+        rr.components.RadiusBatch(radii).described(_RADII),
+        rr.components.ColorBatch(colours).described(_COLORS),
+    ]
+
+
 def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameStyle()) -> None:
     """The particles of ``frame`` as ``Points2D`` at its step and time, and the values at
-    the ends of the colour bar."""
+    the ends of the colour bar (the labels alone: ``log_run_info`` placed them)."""
     set_time(rec, frame.step, frame.t)
     ids = np.asarray(frame.ids, np.int64)
     low, high = colors.color_range(frame, style.color_by, style.speed_scale)
-    rec.log(
-        PARTICLES,
-        rr.Points2D(
-            _xy(frame.pos),
-            radii=0.5 * np.asarray(frame.diam, np.float32),
-            colors=colors.particle_colors(
-                frame, style.color_by, style.speed_scale, scale=(low, high)
-            ),
-        ),
-        *([rr.AnyValues(particle_id=ids)] if len(ids) else []),
-    )
+    colours = colors.particle_colors(frame, style.color_by, style.speed_scale, scale=(low, high))
+    batches = points_batches(_xy(frame.pos), 0.5 * np.asarray(frame.diam, np.float32), colours)
+    if len(ids):
+        batches += rr.AnyValues(particle_id=ids).as_component_batches()
+    rec.log(PARTICLES, batches)
     if style.legend is not None:
         labels = colors.legend_labels(
             low, high, style.color_by, style.units, fixed=style.speed_scale is not None
         )
-        bottom, top = style.legend
-        offset = layout.LABEL_OFFSET * (top - bottom)
-        at = np.array([top + offset, bottom - offset])
-        rec.log(LEGEND_LABELS, rr.Points2D(_xy(at), radii=0.0, labels=labels, show_labels=True))
+        # the texts alone, at the anchors log_run_info placed
+        rec.log(LEGEND_LABELS, [rr.components.TextBatch(labels).described(_LABELS)])
 
 
 def log_series_names(rec: rr.RecordingStream, names: Iterable[str], root: str = STATS) -> None:
@@ -287,13 +310,15 @@ def send_statistics(rec: rr.RecordingStream, samples: Sequence[Statistics]) -> N
     times: the rows ``log_statistics`` logs one at a time, in one call per statistic."""
     if not samples:
         return
+    n = len(samples)
     indexes = [
-        rr.TimeColumn(STEP, sequence=[int(s.step) for s in samples]),
-        rr.TimeColumn(TIME, duration=[float(s.t) for s in samples]),
+        rr.TimeColumn(STEP, sequence=np.fromiter((s.step for s in samples), np.int64, n)),
+        rr.TimeColumn(TIME, duration=np.fromiter((s.t for s in samples), np.float64, n)),
     ]
     for name in samples[0].values:
-        column = rr.Scalars.columns(scalars=[float(s.values[name]) for s in samples])
-        rec.send_columns(f"{STATS}/{_path_part(name)}", indexes=indexes, columns=column)
+        values = np.fromiter((s.values[name] for s in samples), np.float64, n)
+        column = rr.ComponentColumn(_SCALARS, rr.components.ScalarBatch(values))  # one a row
+        rec.send_columns(f"{STATS}/{_path_part(name)}", indexes=indexes, columns=[column])
 
 
 def log_measurement(
