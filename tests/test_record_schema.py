@@ -8,7 +8,13 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
+from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
 from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
+from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+from google.protobuf.timestamp_pb2 import Timestamp
 from granflow_builtins.record_mcap import McapRecorder
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
@@ -16,8 +22,17 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 import granflow
 from granflow.record.jsonable import jsonable, to_json
+from granflow.record.points import encode_point_cloud, pack_points
 from granflow.record.reader import read_record
-from granflow.record.schema import POINT_CLOUD_DESCRIPTOR, TOPIC_PARTICLES, TOPIC_WALLS
+from granflow.record.schema import (
+    FRAME_FIELDS,
+    FRAME_ID,
+    FRAME_STRIDE,
+    POINT_CLOUD_DESCRIPTOR,
+    TOPIC_PARTICLES,
+    TOPIC_WALLS,
+    time_ns,
+)
 
 RECORD = Path(granflow.__file__).parent / "record"
 FORMAT = ("model", "schema", "points", "jsonable", "writer", "recovery", "reader")
@@ -102,3 +117,22 @@ def test_jsonable_makes_plain_json() -> None:
     assert jsonable(doc) == {"a": 1.5, "b": [2, None], "c": [1.0, None], "d": "x/y"}
     assert to_json(doc) == b'{"a":1.5,"b":[2,null],"c":[1.0,null],"d":"x/y"}'
     assert to_json({"n": np.int64(3)}) == b'{"n":3}'
+
+
+@pytest.mark.parametrize("t", [0.0, 1e-9, 0.25, 12.000000007])
+def test_point_cloud_bytes_are_those_of_the_message_built_whole(t: float) -> None:
+    """A frame's message is copied from its layout's, made once: the same bytes as building
+    every field of it for each frame."""
+    rng = np.random.default_rng(3)
+    data = pack_points({"x": rng.random(7), "id": np.arange(7)}, FRAME_FIELDS, FRAME_STRIDE)
+    sec, nsec = divmod(time_ns(t), 10**9)
+    whole = PointCloud(
+        timestamp=Timestamp(seconds=sec, nanos=nsec),
+        frame_id=FRAME_ID,
+        pose=Pose(position=Vector3(), orientation=Quaternion(w=1.0)),
+        point_stride=FRAME_STRIDE,
+        fields=[PackedElementField(name=n, offset=o, type=k) for n, o, k in FRAME_FIELDS],
+        data=data,
+    )
+    for _ in range(2):  # the layout is not changed by its first use
+        assert encode_point_cloud(t, data, FRAME_FIELDS, FRAME_STRIDE) == whole.SerializeToString()

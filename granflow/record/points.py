@@ -5,6 +5,7 @@ generated class (or in foxglove's JSON form)."""
 from __future__ import annotations
 
 import base64
+import functools
 import json
 
 import numpy as np
@@ -30,8 +31,10 @@ NUMPY_TYPES = {
 }
 
 
+@functools.lru_cache(maxsize=32)
 def points_dtype(fields: PointFields, stride: int) -> np.dtype:
-    """The numpy record type of packed points described by foxglove fields."""
+    """The numpy record type of packed points described by foxglove fields (made once for
+    each layout: a record writes the same ones again and again)."""
     return np.dtype(
         {
             "names": [f[0] for f in fields],
@@ -72,15 +75,23 @@ def encode_point_cloud(
             },
             separators=(",", ":"),
         ).encode()
-    cloud = PointCloud(
-        timestamp=Timestamp(seconds=sec, nanos=nsec),
+    cloud = PointCloud()
+    cloud.CopyFrom(_cloud_layout(fields, stride))
+    cloud.timestamp.CopyFrom(Timestamp(seconds=sec, nanos=nsec))
+    cloud.data = data
+    return cloud.SerializeToString()
+
+
+@functools.lru_cache(maxsize=32)
+def _cloud_layout(fields: PointFields, stride: int) -> PointCloud:
+    """What every ``PointCloud`` of a layout has in common (copied, never changed): built
+    once, as building it each time costs three times its copy."""
+    return PointCloud(
         frame_id=FRAME_ID,
         pose=Pose(position=Vector3(), orientation=Quaternion(w=1.0)),
         point_stride=stride,
         fields=[PackedElementField(name=n, offset=o, type=k) for n, o, k in fields],
-        data=data,
     )
-    return cloud.SerializeToString()
 
 
 def decode_point_cloud(message: bytes, encoding: str) -> np.ndarray:
