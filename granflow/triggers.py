@@ -32,6 +32,11 @@ class Trigger:
     def __call__(self, step: int) -> bool:
         return self.next_step(step) == step
 
+    def every_step_from(self, step: int) -> bool:
+        """Whether it fires at ``step`` and at every step after it (False where that is not
+        known): the run then calls its plugin at each step without asking it."""
+        return False
+
     def __or__(self, other: Trigger) -> Trigger:
         return Or((self, other))
 
@@ -54,6 +59,9 @@ class Periodic(Trigger):
         if step <= self.phase:
             return self.phase
         return self.phase + -(-(step - self.phase) // self.period) * self.period
+
+    def every_step_from(self, step: int) -> bool:
+        return self.period == 1 and step >= self.phase
 
 
 @dataclass(frozen=True)
@@ -79,6 +87,9 @@ class After(Trigger):
     def next_step(self, step: int) -> int:
         return max(step, self.start + 1)
 
+    def every_step_from(self, step: int) -> bool:
+        return step > self.start
+
 
 @dataclass(frozen=True)
 class Or(Trigger):
@@ -89,6 +100,9 @@ class Or(Trigger):
     def next_step(self, step: int) -> int | None:
         nexts = [n for t in self.triggers if (n := t.next_step(step)) is not None]
         return min(nexts) if nexts else None
+
+    def every_step_from(self, step: int) -> bool:
+        return any(t.every_step_from(step) for t in self.triggers)
 
 
 @dataclass(frozen=True)
@@ -111,6 +125,9 @@ class And(Trigger):
                 return top
             candidate = top
         return None
+
+    def every_step_from(self, step: int) -> bool:
+        return bool(self.triggers) and all(t.every_step_from(step) for t in self.triggers)
 
 
 def periodic_or_at(every: int | None = None, at: Iterable[int] | None = None) -> Trigger:

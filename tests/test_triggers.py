@@ -29,3 +29,21 @@ def test_combinations() -> None:
 def test_bad_period() -> None:
     with pytest.raises(ValueError):
         Periodic(0)
+
+
+def test_every_step_from() -> None:
+    """Which triggers say they fire at every step from a step on: the run then calls their
+    observers without asking; any other trigger (or one unsure) says no."""
+    assert Periodic(1).every_step_from(0) and Periodic(1, phase=5).every_step_from(5)
+    assert not Periodic(1, phase=5).every_step_from(4) and not Periodic(2).every_step_from(0)
+    assert After(3).every_step_from(4) and not After(3).every_step_from(3)
+    assert not At(range(100)).every_step_from(0)
+    assert (Periodic(1) | At([7])).every_step_from(0) and not (
+        Periodic(2) | At([7])
+    ).every_step_from(0)
+    assert (Periodic(1) & After(2)).every_step_from(3)
+    assert not (Periodic(1) & After(2)).every_step_from(2)
+    for trigger in (Periodic(1), After(3), Periodic(1) | At([7]), Periodic(1) & After(2)):
+        for step in range(12):
+            if trigger.every_step_from(step):  # then it does fire at each step from there
+                assert all(trigger(s) for s in range(step, step + 30))
