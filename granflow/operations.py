@@ -7,7 +7,10 @@ observers, each kind in the scene's order (observers handed to the simulation in
 come after the scene's). While an observer's hook runs, ``reading`` names it, so that the
 run can refuse what only controllers and sources may do. Each trigger is asked for its next
 step when the run plans (as it starts, and each time it is asked to go on) and after each
-step it fires at, so that the loop pays nothing for the plugins that are not due.
+step it fires at, so that the loop pays nothing for the plugins that are not due. An
+observer whose trigger fires at every step from the plan on (``Trigger.every_step_from``) is
+not asked again: the run calls it after each step at which nothing else is due
+(``observe_every_step``), and it is served with the others at the steps they are due.
 
 A checkpoint keeps the state of every plugin the scene names, under its name. It is taken
 between steps or from an observer's hook (a recorder's), never while the sources and the
@@ -77,7 +80,9 @@ class Operations:
         self._host = host
         self._scheduled: list[Source | Controller | Observer] = []  # in the order served
         self._due: list[int] = []  # the next step each fires at
-        self._next = NEVER  # the first of them
+        self._next = NEVER  # the first of them, leaving out the observers due at every step
+        self._every: list[tuple[int, Observer]] = []  # those, with their index in observers
+        self._others: list[int] = []  # the indices into _due of the rest
 
     def _each_observer(self, call: Callable[[Observer], object]) -> None:
         """``call`` each observer with ``reading`` naming it (restored after: a publish
@@ -107,18 +112,43 @@ class Operations:
         appended in between are seen)."""
         self._scheduled = [*self.sources, *self.controllers, *self.observers]
         self._due = [_first(plugin.trigger, step) for plugin in self._scheduled]
-        self._next = min(self._due) if self._due else NEVER
+        acting = len(self.sources) + len(self.controllers)
+        self._every = [
+            (k, observer)
+            for k, observer in enumerate(self.observers)
+            if observer.trigger is not None and observer.trigger.every_step_from(step)
+        ]
+        every = {acting + k for k, _ in self._every}
+        self._others = [k for k in range(len(self._due)) if k not in every]
+        self._next = min((self._due[k] for k in self._others), default=NEVER)
 
     @property
     def next_due(self) -> int:
-        """The first step, from the one planned for, at which some trigger fires."""
+        """The first step, from the one planned for, at which some trigger fires, leaving
+        out the observers due at every step."""
         return self._next
+
+    @property
+    def every_step(self) -> bool:
+        """Whether some observers are due at every step (``observe_every_step``)."""
+        return bool(self._every)
+
+    def observe_every_step(self) -> None:
+        """Call the observers due at every step, at a step where nothing else is due (the
+        run's loop does, between the steps it services)."""
+        host = self._host
+        try:
+            for k, observer in self._every:
+                self.reading, self._observing = observer, k
+                observer.observe(host)
+        finally:
+            self.reading, self._observing = None, None
 
     def service(self, step: int, resumed: bool = False) -> None:
         """Call every plugin whose trigger fires at ``step`` (sources, then controllers,
         then observers), and plan each one's next step; at a resumed run's first step, only
         the observers that had not seen it."""
-        if step != self._next:
+        if step != self._next and not self._every:
             return
         host, due, acting = self._host, self._due, len(self.sources) + len(self.controllers)
         self._acting = not resumed
@@ -137,7 +167,7 @@ class Operations:
             self._acting = False
         try:
             for k in range(acting, len(due)):
-                if due[k] == step:
+                if due[k] <= step:  # == but for an observer due at every step
                     observer = self.observers[k - acting]
                     due[k] = _first(observer.trigger, step + 1)
                     if resumed and id(observer) in self._caught_up:
@@ -148,7 +178,7 @@ class Operations:
             self.reading, self._observing = None, None
             if self._caught_up:
                 self._caught_up = set()  # from now on every observer sees every step
-            self._next = min(due) if due else NEVER
+            self._next = min((due[k] for k in self._others), default=NEVER)
 
     def deliver(self, event: Event) -> None:
         """Hand ``event`` to every source, controller and observer."""

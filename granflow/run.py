@@ -3,7 +3,8 @@
 It owns the step counter, the event log (``granflow.events``), the stability checks
 (``granflow.checks``) and the plugins it services (``granflow.operations``), and counts the
 wall time for the summary. The loop jumps from one step some trigger names to the next and
-lets the engine do the steps between, so sources, observers and checks cost nothing there.
+lets the engine do the steps between, so sources, observers and checks cost nothing there;
+an observer due at every step is called after each of them, with nothing else asked.
 """
 
 from __future__ import annotations
@@ -165,6 +166,11 @@ class Run:
                 if self._alive is None:
                     self._alive = self.system.state.n_alive
                 self._particle_steps += (target - self.step) * self._alive
+                if operations.every_step:  # the steps before target: only they are due
+                    for _ in range(target - self.step - 1):
+                        advance(1)
+                        self.step += 1
+                        operations.observe_every_step()
                 advance(target - self.step)
                 self.step = target
                 self._service()
