@@ -355,12 +355,12 @@ def test_colour_bar_and_view_around_the_walls(live_run: tuple[Path, MemoryRecord
     assert labels[STEPS][0].startswith("|v| p95:") and labels[STEPS][1].startswith("|v| p5:")
 
 
-def _times(path: Path, entity: str) -> dict[int, Any]:
-    """Step -> time of the rows of one entity's scalars."""
+def _times(path: Path, entity: str, column: str = "Scalars:scalars") -> dict[int, Any]:
+    """Step -> time of the rows of one entity's ``column``."""
     out: dict[int, Any] = {}
     for chunk in _chunks(path, entity):
         batch = chunk.to_record_batch()
-        if "Scalars:scalars" in batch.schema.names:
+        if column in batch.schema.names:
             steps, times = batch.column(rl.STEP).to_pylist(), batch.column(rl.TIME).to_pylist()
             out |= dict(zip(steps, times, strict=True))
     return out
@@ -429,3 +429,68 @@ def test_colormap_clips_and_takes_nan_as_zero() -> None:
     want = [dark, bright, dark, dark, dark, middle, bright, bright]
     np.testing.assert_array_equal(got, np.array(want))
     assert colors.colormap(np.empty(0)).shape == (0, 3)
+
+
+FRAME_COLUMNS = (
+    ("/" + rl.PARTICLES, "Points2D:positions"),
+    ("/" + rl.PARTICLES, "Points2D:radii"),
+    ("/" + rl.PARTICLES, "Points2D:colors"),
+    ("/" + rl.PARTICLES, "particle_id"),
+    ("/" + rl.LEGEND_LABELS, "Points2D:labels"),
+)
+
+
+def _frame_rows(path: Path) -> dict[tuple[str, str], dict[int, Any]]:
+    return {(entity, name): _column(path, entity, name) for entity, name in FRAME_COLUMNS}
+
+
+def test_frames_sent_as_columns_are_the_rows_logged_one_by_one(tmp_path: Path) -> None:
+    """send_frames gives the rows log_frame logs frame by frame, a frame with no particles
+    included (no ids at it), at the same steps and times."""
+    rng = np.random.default_rng(2)
+    sizes = [5, 3, 0, 4]
+    frames = [
+        Frame(
+            10 * k,
+            0.01 * k,
+            np.arange(n) + k,
+            rng.normal(size=n) + 1j * rng.normal(size=n),
+            rng.normal(size=n) + 1j * rng.normal(size=n),
+            rng.uniform(0.8, 1.2, n),
+        )
+        for k, n in enumerate(sizes)
+    ]
+    info = RunInfo("s", "0", "paper", {}, np.array([0j, 4 + 4j]), np.ones(2), np.empty((0, 2)))
+    style = rl.FrameStyle.of(info)
+    assert style.legend is not None
+    rows, times = {}, {}
+    for way in ("logged", "sent"):
+        rec, rrd = rl.open_rrd(tmp_path / f"{way}.rrd", "s")
+        rl.log_run_info(rec, info)
+        if way == "logged":
+            for frame in frames:
+                rl.log_frame(rec, frame, style)
+        else:
+            rl.send_frames(rec, frames[:1], style)
+            rl.send_frames(rec, frames[1:], style)
+        rl.close_rrd(rec, rrd)
+        path = tmp_path / f"{way}.rrd"
+        rows[way] = _frame_rows(path)
+        times[way] = [_times(path, entity, name) for entity, name in FRAME_COLUMNS]
+    assert rows["sent"] == rows["logged"] and times["sent"] == times["logged"]
+    positions = rows["sent"][("/" + rl.PARTICLES, "Points2D:positions")]
+    assert sorted(positions) == [0, 10, 20, 30] and positions[20] == []
+    assert sorted(rows["sent"][("/" + rl.PARTICLES, "particle_id")]) == [0, 10, 30]
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+def test_the_live_recorder_sends_frames_in_batches(tmp_path: Path, batch: int) -> None:
+    """The live recorder's frames, sent ``frames_batch`` at a time (7 frames over 300 steps:
+    a batch left over at the end), are the converter's, frame by frame."""
+    keep, _ = _run(granflow.load_scene("small_hopper"), tmp_path / "live", frames_batch=batch)
+    live, converted = tmp_path / "live" / "run.rrd", tmp_path / "converted.rrd"
+    convert_record(keep, converted)
+    assert len(list(keep.frames())) == 7
+    assert _frame_rows(live) == _frame_rows(converted)
+    steps = sorted(_frame_rows(live)[("/" + rl.PARTICLES, "Points2D:positions")])
+    assert steps == [f.step for f in keep.frames()]

@@ -268,23 +268,67 @@ def points_batches(
     ]
 
 
+def _frame_rows(
+    frame: Frame, style: FrameStyle
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str] | None]:
+    """What a frame logs: its positions, radii and colours, and the colour bar's labels
+    (None without a bar)."""
+    low, high = colors.color_range(frame, style.color_by, style.speed_scale)
+    colours = colors.particle_colors(frame, style.color_by, style.speed_scale, scale=(low, high))
+    labels = None
+    if style.legend is not None:
+        fixed = style.speed_scale is not None
+        labels = colors.legend_labels(low, high, style.color_by, style.units, fixed=fixed)
+    return _xy(frame.pos), 0.5 * np.asarray(frame.diam, np.float32), colours, labels
+
+
 def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameStyle()) -> None:
     """The particles of ``frame`` as ``Points2D`` at its step and time, and the values at
     the ends of the colour bar (the labels alone: ``log_run_info`` placed them)."""
     set_time(rec, frame.step, frame.t)
-    ids = np.asarray(frame.ids, np.int64)
-    low, high = colors.color_range(frame, style.color_by, style.speed_scale)
-    colours = colors.particle_colors(frame, style.color_by, style.speed_scale, scale=(low, high))
-    batches = points_batches(_xy(frame.pos), 0.5 * np.asarray(frame.diam, np.float32), colours)
-    if len(ids):
-        batches += rr.AnyValues(particle_id=ids).as_component_batches()
+    xy, radii, colours, labels = _frame_rows(frame, style)
+    batches = points_batches(xy, radii, colours)
+    if len(frame.ids):
+        batches += rr.AnyValues(particle_id=np.asarray(frame.ids, np.int64)).as_component_batches()
     rec.log(PARTICLES, batches)
-    if style.legend is not None:
-        labels = colors.legend_labels(
-            low, high, style.color_by, style.units, fixed=style.speed_scale is not None
-        )
-        # the texts alone, at the anchors log_run_info placed
+    if labels is not None:
         rec.log(LEGEND_LABELS, [rr.components.TextBatch(labels).described(_LABELS)])
+
+
+def _time_columns(steps: Sequence[int], times: Sequence[float]) -> list[rr.TimeColumn]:
+    """The step and time timelines of rows sent as columns."""
+    return [
+        rr.TimeColumn(STEP, sequence=np.asarray(steps, np.int64)),
+        rr.TimeColumn(TIME, duration=np.asarray(times, np.float64)),
+    ]
+
+
+def send_frames(
+    rec: rr.RecordingStream, frames: Sequence[Frame], style: FrameStyle = FrameStyle()
+) -> None:
+    """Frames as columns at their steps and times: the rows ``log_frame`` logs one at a
+    time, in a call for the particles, one for their ids (at the frames that have any) and
+    one for the colour bar's labels."""
+    if not frames:
+        return
+    rows = [_frame_rows(frame, style) for frame in frames]
+    lengths = np.array([len(frame.ids) for frame in frames])
+    indexes = _time_columns([f.step for f in frames], [f.t for f in frames])
+    parts = [np.concatenate([row[k] for row in rows]) for k in range(3)]
+    batches = points_batches(*parts)
+    columns = [rr.ComponentColumn(b.component_descriptor(), b, lengths=lengths) for b in batches]
+    rec.send_columns(PARTICLES, indexes=indexes, columns=columns)
+    some = [k for k, n in enumerate(lengths) if n]
+    if some:
+        ids = np.concatenate([np.asarray(frames[k].ids, np.int64) for k in some])
+        (batch,) = rr.AnyValues(particle_id=ids).as_component_batches()
+        column = rr.ComponentColumn(batch.component_descriptor(), batch, lengths=lengths[some])
+        at = _time_columns([frames[k].step for k in some], [frames[k].t for k in some])
+        rec.send_columns(PARTICLES, indexes=at, columns=[column])
+    if style.legend is not None:
+        texts = rr.components.TextBatch([text for row in rows for text in row[3] or ()])
+        column = rr.ComponentColumn(_LABELS, texts, lengths=[2] * len(rows))
+        rec.send_columns(LEGEND_LABELS, indexes=indexes, columns=[column])
 
 
 def log_series_names(rec: rr.RecordingStream, names: Iterable[str], root: str = STATS) -> None:
@@ -311,10 +355,7 @@ def send_statistics(rec: rr.RecordingStream, samples: Sequence[Statistics]) -> N
     if not samples:
         return
     n = len(samples)
-    indexes = [
-        rr.TimeColumn(STEP, sequence=np.fromiter((s.step for s in samples), np.int64, n)),
-        rr.TimeColumn(TIME, duration=np.fromiter((s.t for s in samples), np.float64, n)),
-    ]
+    indexes = _time_columns([s.step for s in samples], [s.t for s in samples])
     for name in samples[0].values:
         values = np.fromiter((s.values[name] for s in samples), np.float64, n)
         column = rr.ComponentColumn(_SCALARS, rr.components.ScalarBatch(values))  # one a row

@@ -15,17 +15,20 @@ from granflow.params import Param, declare, integer, one_of, optional, positive_
 from granflow.record import rerun_log as rl
 from granflow.record.capture import frame_of, line_walls_of, run_info_of, statistics_of
 from granflow.record.colors import COLOR_MODES
-from granflow.record.model import Statistics
+from granflow.record.model import Frame, Statistics
 from granflow.record.rates import OUTFLOW_RATE, OutflowRate
 from granflow.record.rrd_file import RrdFile
 from granflow.triggers import Periodic
 
 
-def _close_unfinished(rec: Any, rrd: RrdFile, pending: list[Statistics]) -> None:
+def _close_unfinished(
+    rec: Any, rrd: RrdFile, pending: list[Statistics], frames: list[Frame], style: rl.FrameStyle
+) -> None:
     """Close the recording of a run that ended without its end (an exception): the file
-    keeps what reached it and the statistics samples not yet sent; a write the disk refused
-    was, or will be, reported by the run."""
+    keeps what reached it and the frames and statistics samples not yet sent; a write the
+    disk refused was, or will be, reported by the run."""
     with contextlib.suppress(OSError):
+        rl.send_frames(rec, frames, style)
         rl.send_statistics(rec, pending)
         rl.close_rrd(rec, rrd)
 
@@ -33,6 +36,7 @@ def _close_unfinished(rec: Any, rrd: RrdFile, pending: list[Statistics]) -> None
 class RerunRecorder(LiveRecorder):
     """Logs a frame and the statistics every ``every`` steps and at the end, and every
     event, to ``file`` in the run's output folder (nothing is written without one).
+    Frames are sent ``frames_batch`` at a time, as columns (1 sends each as it comes).
 
     Particles are coloured by ``color_by``: "speed" (from the 5th to the 95th percentile of
     the frame's speeds, or from 0 to ``speed_scale`` when given) or "density" (how many
@@ -58,6 +62,7 @@ class RerunRecorder(LiveRecorder):
         ),
         stream_to=Param(optional(text), "a viewer's gRPC URL that the run streams to as well"),
         stats_batch=Param(integer(low=1), "statistics samples sent together"),
+        frames_batch=Param(integer(low=1), "frames sent together"),
     )
     def __init__(
         self,
@@ -67,10 +72,13 @@ class RerunRecorder(LiveRecorder):
         speed_scale: float | None = None,
         stream_to: str | None = None,
         stats_batch: int = 10,
+        frames_batch: int = 10,
     ) -> None:
         self.trigger = Periodic(every)
         self.stats_batch = stats_batch
+        self.frames_batch = frames_batch
         self._pending: list[Statistics] = []  # statistics samples not yet sent
+        self._frames: list[Frame] = []  # frames not yet sent
         self.file = file
         self.color_by = color_by
         self.speed_scale = speed_scale
@@ -80,7 +88,10 @@ class RerunRecorder(LiveRecorder):
         self.rec: Any = None
         self._rrd: RrdFile | None = None
         self._finalizer: (
-            weakref.finalize[[Any, RrdFile, list[Statistics]], RerunRecorder] | None
+            weakref.finalize[
+                [Any, RrdFile, list[Statistics], list[Frame], rl.FrameStyle], RerunRecorder
+            ]
+            | None
         ) = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
@@ -104,7 +115,7 @@ class RerunRecorder(LiveRecorder):
             stream_to=self.stream_to,
         )
         self._finalizer = weakref.finalize(
-            self, _close_unfinished, self.rec, self._rrd, self._pending
+            self, _close_unfinished, self.rec, self._rrd, self._pending, self._frames, self._style
         )
         rl.log_series_names(self.rec, names)
         rl.log_run_info(self.rec, info, simulation.step, simulation.time)
@@ -116,11 +127,17 @@ class RerunRecorder(LiveRecorder):
             return
         self._sync_walls(simulation)
         self._last_step = simulation.step
-        rl.log_frame(self.rec, frame_of(simulation), self._style)
+        self._frames.append(frame_of(simulation))
+        if len(self._frames) >= self.frames_batch:
+            self._send_frames()
         self._pending.append(self._outflow(statistics_of(simulation)))
         if len(self._pending) >= self.stats_batch:
             self._send_statistics()
         self._check()
+
+    def _send_frames(self) -> None:
+        rl.send_frames(self.rec, self._frames, self._style)
+        self._frames.clear()  # the list the finalizer holds
 
     def _send_statistics(self) -> None:
         rl.send_statistics(self.rec, self._pending)
@@ -155,6 +172,7 @@ class RerunRecorder(LiveRecorder):
             return
         if self._last_step != simulation.step:  # the final state, off the trigger's grid
             self.observe(simulation)
+        self._send_frames()
         self._send_statistics()
         if self._finalizer is not None:
             self._finalizer.detach()
