@@ -494,3 +494,37 @@ def test_the_live_recorder_sends_frames_in_batches(tmp_path: Path, batch: int) -
     assert _frame_rows(live) == _frame_rows(converted)
     steps = sorted(_frame_rows(live)[("/" + rl.PARTICLES, "Points2D:positions")])
     assert steps == [f.step for f in keep.frames()]
+
+
+class Publisher(granflow.Observer):
+    """Publishes a scalar and an array every 50 steps."""
+
+    trigger = granflow.Periodic(50)
+
+    def observe(self, simulation: granflow.Simulation) -> None:
+        simulation.publish("probe", {"phi": 0.5 * simulation.step, "profile": np.ones(3)})
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+def test_measurements_go_with_the_frames_as_the_converter_logs_them(
+    tmp_path: Path, batch: int
+) -> None:
+    """Published scalars are sent with the frames batch (the last at the end): the rows and
+    times the converter logs one at a time."""
+    keep = MemoryRecord(EVERY, run_id="stand-in")
+    rec = RerunRecorder(every=EVERY, frames_batch=batch)
+    sim = granflow.Simulation(
+        granflow.load_scene("small_hopper"),
+        observers=[rec, Publisher(), keep],
+        output_dir=tmp_path / "live",
+    )
+    sim.run(STEPS)
+    sim.finish()
+    live, converted = tmp_path / "live" / "run.rrd", tmp_path / "converted.rrd"
+    convert_record(keep, converted)
+    entity = f"/{rl.MEASUREMENTS}/probe/phi"
+    values = _column(live, entity, "Scalars:scalars")
+    assert values == {s: [0.5 * s] for s in range(0, STEPS + 1, 50)}
+    assert values == _column(converted, entity, "Scalars:scalars")
+    assert _times(live, entity) == _times(converted, entity)
+    assert not _chunks(live, f"/{rl.MEASUREMENTS}/probe/profile")

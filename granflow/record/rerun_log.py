@@ -362,18 +362,39 @@ def send_statistics(rec: rr.RecordingStream, samples: Sequence[Statistics]) -> N
         rec.send_columns(f"{STATS}/{_path_part(name)}", indexes=indexes, columns=[column])
 
 
+def measurement_scalars(topic: str, values: Mapping[str, Any]) -> list[tuple[str, float]]:
+    """The entity paths and values of a published measurement's scalar numbers, under
+    ``measurements/TOPIC/NAME`` (arrays and other values are left out)."""
+    return [
+        (f"{MEASUREMENTS}/{_path_part(topic)}/{_path_part(name)}", float(value))
+        for name, value in values.items()
+        if isinstance(value, bool | int | float | np.number)
+        or (isinstance(value, np.ndarray) and value.ndim == 0)
+    ]
+
+
 def log_measurement(
     rec: rr.RecordingStream, step: int, t: float, topic: str, values: Mapping[str, Any]
 ) -> None:
-    """The scalar numbers of a published measurement under ``measurements/TOPIC/NAME``
-    (arrays and other values are left out)."""
+    """The scalar numbers of a published measurement as ``Scalars`` (``measurement_scalars``)."""
     set_time(rec, step, t)
-    for name, value in values.items():
-        if isinstance(value, bool | int | float | np.number) or (
-            isinstance(value, np.ndarray) and value.ndim == 0
-        ):
-            path = f"{MEASUREMENTS}/{_path_part(topic)}/{_path_part(name)}"
-            rec.log(path, rr.Scalars(float(value)))
+    for path, value in measurement_scalars(topic, values):
+        rec.log(path, rr.Scalars(value))
+
+
+def send_measurements(
+    rec: rr.RecordingStream, rows: Sequence[tuple[int, float, str, float]]
+) -> None:
+    """Rows (step, time, entity path, value) of ``measurement_scalars`` as one column per
+    path: the rows ``log_measurement`` logs one at a time."""
+    paths: dict[str, list[tuple[int, float, float]]] = {}
+    for step, t, path, value in rows:
+        paths.setdefault(path, []).append((step, t, value))
+    for path, kept in paths.items():
+        steps, times, values = zip(*kept, strict=True)
+        batch = rr.components.ScalarBatch(np.asarray(values, np.float64))
+        column = rr.ComponentColumn(_SCALARS, batch)  # one a row
+        rec.send_columns(path, indexes=_time_columns(steps, times), columns=[column])
 
 
 def event_text(event: Mapping[str, Any]) -> str:

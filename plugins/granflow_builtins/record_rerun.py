@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import weakref
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -21,22 +22,42 @@ from granflow.record.rrd_file import RrdFile
 from granflow.triggers import Periodic
 
 
-def _close_unfinished(
-    rec: Any, rrd: RrdFile, pending: list[Statistics], frames: list[Frame], style: rl.FrameStyle
-) -> None:
+@dataclass
+class Unsent:
+    """What the recorder keeps until it sends a batch: frames with the measurements
+    published since the last frames were sent (step, time, entity path, value), and
+    statistics samples."""
+
+    frames: list[Frame] = field(default_factory=list)
+    measured: list[tuple[int, float, str, float]] = field(default_factory=list)
+    statistics: list[Statistics] = field(default_factory=list)
+
+    def send_frames(self, rec: Any, style: rl.FrameStyle) -> None:
+        rl.send_frames(rec, self.frames, style)
+        rl.send_measurements(rec, self.measured)
+        self.frames.clear()
+        self.measured.clear()
+
+    def send_statistics(self, rec: Any) -> None:
+        rl.send_statistics(rec, self.statistics)
+        self.statistics.clear()
+
+
+def _close_unfinished(rec: Any, rrd: RrdFile, unsent: Unsent, style: rl.FrameStyle) -> None:
     """Close the recording of a run that ended without its end (an exception): the file
-    keeps what reached it and the frames and statistics samples not yet sent; a write the
-    disk refused was, or will be, reported by the run."""
+    keeps what reached it and what was not sent yet; a write the disk refused was, or will
+    be, reported by the run."""
     with contextlib.suppress(OSError):
-        rl.send_frames(rec, frames, style)
-        rl.send_statistics(rec, pending)
+        unsent.send_frames(rec, style)
+        unsent.send_statistics(rec)
         rl.close_rrd(rec, rrd)
 
 
 class RerunRecorder(LiveRecorder):
     """Logs a frame and the statistics every ``every`` steps and at the end, and every
     event, to ``file`` in the run's output folder (nothing is written without one).
-    Frames are sent ``frames_batch`` at a time, as columns (1 sends each as it comes).
+    Frames are sent ``frames_batch`` at a time, as columns (1 sends each as it comes), with
+    the measurements published since the last were sent.
 
     Particles are coloured by ``color_by``: "speed" (from the 5th to the 95th percentile of
     the frame's speeds, or from 0 to ``speed_scale`` when given) or "density" (how many
@@ -77,8 +98,7 @@ class RerunRecorder(LiveRecorder):
         self.trigger = Periodic(every)
         self.stats_batch = stats_batch
         self.frames_batch = frames_batch
-        self._pending: list[Statistics] = []  # statistics samples not yet sent
-        self._frames: list[Frame] = []  # frames not yet sent
+        self._unsent = Unsent()
         self.file = file
         self.color_by = color_by
         self.speed_scale = speed_scale
@@ -88,10 +108,7 @@ class RerunRecorder(LiveRecorder):
         self.rec: Any = None
         self._rrd: RrdFile | None = None
         self._finalizer: (
-            weakref.finalize[
-                [Any, RrdFile, list[Statistics], list[Frame], rl.FrameStyle], RerunRecorder
-            ]
-            | None
+            weakref.finalize[[Any, RrdFile, Unsent, rl.FrameStyle], RerunRecorder] | None
         ) = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
@@ -115,7 +132,7 @@ class RerunRecorder(LiveRecorder):
             stream_to=self.stream_to,
         )
         self._finalizer = weakref.finalize(
-            self, _close_unfinished, self.rec, self._rrd, self._pending, self._frames, self._style
+            self, _close_unfinished, self.rec, self._rrd, self._unsent, self._style
         )
         rl.log_series_names(self.rec, names)
         rl.log_run_info(self.rec, info, simulation.step, simulation.time)
@@ -127,21 +144,14 @@ class RerunRecorder(LiveRecorder):
             return
         self._sync_walls(simulation)
         self._last_step = simulation.step
-        self._frames.append(frame_of(simulation))
-        if len(self._frames) >= self.frames_batch:
-            self._send_frames()
-        self._pending.append(self._outflow(statistics_of(simulation)))
-        if len(self._pending) >= self.stats_batch:
-            self._send_statistics()
+        unsent = self._unsent
+        unsent.frames.append(frame_of(simulation))
+        if len(unsent.frames) >= self.frames_batch:
+            unsent.send_frames(self.rec, self._style)
+        unsent.statistics.append(self._outflow(statistics_of(simulation)))
+        if len(unsent.statistics) >= self.stats_batch:
+            unsent.send_statistics(self.rec)
         self._check()
-
-    def _send_frames(self) -> None:
-        rl.send_frames(self.rec, self._frames, self._style)
-        self._frames.clear()  # the list the finalizer holds
-
-    def _send_statistics(self) -> None:
-        rl.send_statistics(self.rec, self._pending)
-        self._pending.clear()  # the list the finalizer holds
 
     def _check(self) -> None:
         """End the run (an OSError naming the file) once the disk has refused a write."""
@@ -164,16 +174,17 @@ class RerunRecorder(LiveRecorder):
 
     def on_publish(self, simulation: Simulation, topic: str, values: dict[str, Any]) -> None:
         if self.rec is not None:
-            rl.log_measurement(self.rec, simulation.step, simulation.time, topic, values)
-            self._check()
+            step, t = simulation.step, simulation.time
+            scalars = rl.measurement_scalars(topic, values)
+            self._unsent.measured += [(step, t, path, value) for path, value in scalars]
 
     def end(self, simulation: Simulation, summary: dict[str, Any]) -> None:
         if self.rec is None or self._rrd is None:
             return
         if self._last_step != simulation.step:  # the final state, off the trigger's grid
             self.observe(simulation)
-        self._send_frames()
-        self._send_statistics()
+        self._unsent.send_frames(self.rec, self._style)
+        self._unsent.send_statistics(self.rec)
         if self._finalizer is not None:
             self._finalizer.detach()
         rec, rrd, self.rec, self._rrd = self.rec, self._rrd, None, None
