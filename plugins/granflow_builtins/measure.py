@@ -23,20 +23,23 @@ class Samples:
     def __init__(self) -> None:
         self._pos = np.empty(1024, np.complex128)
         self._ends: list[int] = []  # where each sample's positions end in ``_pos``
+        self._end = 0  # the last of them (0 before the first)
 
     def __len__(self) -> int:
         return len(self._ends)
 
-    def add(self, pos: np.ndarray, index: np.ndarray) -> None:
-        """Keep ``pos[index]`` as the next sample."""
-        start = self._ends[-1] if self._ends else 0
+    def add(self, pos: np.ndarray, index: np.ndarray) -> int:
+        """Keep ``pos[index]`` as the next sample; returns how many samples are kept."""
+        start = self._end
         end = start + len(index)
         if end > len(self._pos):
             grown = np.empty(max(end, 2 * len(self._pos)), np.complex128)
             grown[:start] = self._pos[:start]
             self._pos = grown
         pos.take(index, out=self._pos[start:end], mode="clip")  # unbuffered: index is valid
+        self._end = end
         self._ends.append(end)
+        return len(self._ends)
 
     def take_counts(self, grid: BoxGrid) -> np.ndarray:
         """Centres per box of each sample, (samples, ny, nx); the samples are then let go."""
@@ -44,7 +47,7 @@ class Samples:
         labels = np.repeat(np.arange(len(ends)), np.diff(ends, prepend=0))
         kept = self._pos[: ends[-1] if len(ends) else 0]
         counts: np.ndarray = grid.counts(kept, labels, len(ends))
-        self._ends = []
+        self._ends, self._end = [], 0
         return counts
 
 
@@ -99,8 +102,7 @@ class DensityProbe(Observer):
         if engine.lists_key != self._near_key:
             self._near = engine.particles_near(*self.grid.bounds())
             self._near_key = engine.lists_key
-        self._samples.add(simulation.state.pos, self._near)
-        if len(self._samples) == self._count_at:
+        if self._samples.add(simulation.state.pos, self._near) == self._count_at:
             mean = self._count()
             if mean is not None:
                 column = mean[:, 0]
