@@ -528,3 +528,36 @@ def test_measurements_go_with_the_frames_as_the_converter_logs_them(
     assert values == _column(converted, entity, "Scalars:scalars")
     assert _times(live, entity) == _times(converted, entity)
     assert not _chunks(live, f"/{rl.MEASUREMENTS}/probe/profile")
+
+
+def _all_rows(path: Path, entity: str, column: str) -> list[tuple[int, Any, Any]]:
+    """(step, time, value) of every row of one entity's ``column``, two at a step included."""
+    rows = []
+    for chunk in _chunks(path, entity):
+        batch = chunk.to_record_batch()
+        if column in batch.schema.names:
+            steps, times = batch.column(rl.STEP).to_pylist(), batch.column(rl.TIME).to_pylist()
+            values = batch.column(column).to_pylist()
+            rows += [r for r in zip(steps, times, values, strict=True) if r[2] is not None]
+    return sorted(rows, key=lambda r: (r[0], str(r[2])))
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+def test_events_go_with_the_frames_as_the_converter_logs_them(tmp_path: Path, batch: int) -> None:
+    """Events are sent with the frames batch: every event's line and level at its step and
+    time, as the converter logs them one at a time (discharges, the run's start and end)."""
+    keep = MemoryRecord(1000, run_id="stand-in")
+    rec = RerunRecorder(every=1000, frames_batch=batch)
+    sim = granflow.Simulation(
+        granflow.load_scene("small_hopper"), observers=[rec, keep], output_dir=tmp_path / "live"
+    )
+    sim.run(6000)
+    sim.finish()
+    live, converted = tmp_path / "live" / "run.rrd", tmp_path / "converted.rrd"
+    convert_record(keep, converted)
+    events = list(keep.events())
+    assert sum(e["type"] == "discharged" for e in events) > 1
+    for column in ("TextLog:text", "TextLog:level"):
+        rows = _all_rows(live, "/" + rl.EVENTS, column)
+        assert len(rows) == len(events)
+        assert rows == _all_rows(converted, "/" + rl.EVENTS, column)

@@ -411,8 +411,24 @@ def event_text(event: Mapping[str, Any]) -> str:
     return text
 
 
+def event_level(event: Mapping[str, Any]) -> str:
+    """The ``TextLog`` level of an event dict."""
+    return _EVENT_LEVELS.get(str(event["type"]), "INFO")
+
+
 def log_event(rec: rr.RecordingStream, event: Mapping[str, Any]) -> None:
     """An event dict (type, step, t, ids, ...) as a ``TextLog`` line at ``events``."""
     set_time(rec, int(event["step"]), float(event["t"]))
-    level = _EVENT_LEVELS.get(str(event["type"]), "INFO")
-    rec.log(EVENTS, rr.TextLog(event_text(event), level=level))
+    rec.log(EVENTS, rr.TextLog(event_text(event), level=event_level(event)))
+
+
+def send_events(rec: rr.RecordingStream, events: Sequence[Mapping[str, Any]]) -> None:
+    """Event dicts as ``TextLog`` columns at their steps and times: the rows ``log_event``
+    logs one at a time, in one call."""
+    if not events:
+        return
+    indexes = _time_columns([int(e["step"]) for e in events], [float(e["t"]) for e in events])
+    columns = rr.TextLog.columns(
+        text=[event_text(e) for e in events], level=[event_level(e) for e in events]
+    )
+    rec.send_columns(EVENTS, indexes=indexes, columns=columns)

@@ -24,18 +24,21 @@ from granflow.triggers import Periodic
 
 @dataclass
 class Unsent:
-    """What the recorder keeps until it sends a batch: frames with the measurements
-    published since the last frames were sent (step, time, entity path, value), and
+    """What the recorder keeps until it sends a batch: frames with the events and the
+    measurements (step, time, entity path, value) since the last frames were sent, and
     statistics samples."""
 
     frames: list[Frame] = field(default_factory=list)
+    events: list[dict[str, Any]] = field(default_factory=list)
     measured: list[tuple[int, float, str, float]] = field(default_factory=list)
     statistics: list[Statistics] = field(default_factory=list)
 
     def send_frames(self, rec: Any, style: rl.FrameStyle) -> None:
         rl.send_frames(rec, self.frames, style)
+        rl.send_events(rec, self.events)
         rl.send_measurements(rec, self.measured)
         self.frames.clear()
+        self.events.clear()
         self.measured.clear()
 
     def send_statistics(self, rec: Any) -> None:
@@ -57,7 +60,7 @@ class RerunRecorder(LiveRecorder):
     """Logs a frame and the statistics every ``every`` steps and at the end, and every
     event, to ``file`` in the run's output folder (nothing is written without one).
     Frames are sent ``frames_batch`` at a time, as columns (1 sends each as it comes), with
-    the measurements published since the last were sent.
+    the events and the measurements published since the last were sent.
 
     Particles are coloured by ``color_by``: "speed" (from the 5th to the 95th percentile of
     the frame's speeds, or from 0 to ``speed_scale`` when given) or "density" (how many
@@ -169,7 +172,7 @@ class RerunRecorder(LiveRecorder):
     def on_event(self, simulation: Simulation, event: Event) -> None:
         if self.rec is not None:
             self._sync_walls(simulation)
-            rl.log_event(self.rec, event.to_dict())
+            self._unsent.events.append(event.to_dict())
             self._check()
 
     def on_publish(self, simulation: Simulation, topic: str, values: dict[str, Any]) -> None:
