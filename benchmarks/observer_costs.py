@@ -8,13 +8,13 @@ fig1 runs ``--at`` steps with no observers and is checkpointed; from that state 
 timed ``--repeat`` times in a row, best of ``--rounds`` (CPU seconds of the process, so that
 time spent waiting for a shared machine's cores is left out): the MCAP frame and statistics
 sample (``RecordWriter``, the zstd chunks they fill included), the Rerun frame and statistics
-sample (``rerun_log``, a batch of ``stats_batch`` samples as the recorder sends them, per
-sample; what Rerun's own threads do with them later is not in these numbers, but is in the
-side-by-side ones), a checkpoint as the MCAP recorder writes one (the state,
-the attachment, the file synced), and the engine's step. Then the four variants of
-``side_by_side`` continue from the checkpoint in lockstep rounds of 200 steps for ``--steps``
-steps, which gives the density observer's cost per sample and each variant's ratio to the
-engine alone.
+sample (``rerun_log``, a batch of ``frames_batch`` frames and one of ``stats_batch`` samples
+as the recorder sends them, per frame and per sample; what Rerun's own threads do with them
+later is not in these numbers, but is in the side-by-side ones), a checkpoint as the MCAP
+recorder writes one (the state, the attachment, the file synced), and the engine's step.
+Then the four variants of ``side_by_side`` continue from the checkpoint in lockstep rounds of
+200 steps for ``--steps`` steps, which gives the density observer's cost per sample and each
+variant's ratio to the engine alone.
 """
 
 from __future__ import annotations
@@ -60,7 +60,14 @@ def parts(blob: bytes, folder: Path, repeat: int, rounds: int) -> dict[str, floa
         "MCAP statistics sample": best(
             lambda: writer.write_statistics(rate(capture.statistics_of(sim))), repeat, rounds
         ),
-        ".rrd frame": best(lambda: rl.log_frame(rec, capture.frame_of(sim), style), repeat, rounds),
+        ".rrd frame": best(
+            lambda: rl.send_frames(
+                rec, [capture.frame_of(sim) for _ in range(rerun.frames_batch)], style
+            ),
+            repeat,
+            rounds,
+        )
+        / rerun.frames_batch,
         ".rrd statistics sample": best(
             lambda: rl.send_statistics(
                 rec, [rate(capture.statistics_of(sim)) for _ in range(rerun.stats_batch)]
