@@ -355,12 +355,12 @@ def test_colour_bar_and_view_around_the_walls(live_run: tuple[Path, MemoryRecord
     assert labels[STEPS][0].startswith("|v| p95:") and labels[STEPS][1].startswith("|v| p5:")
 
 
-def _times(path: Path, entity: str) -> dict[int, Any]:
-    """Step -> time of the rows of one entity's scalars."""
+def _times(path: Path, entity: str, column: str = "Scalars:scalars") -> dict[int, Any]:
+    """Step -> time of the rows of one entity's ``column``."""
     out: dict[int, Any] = {}
     for chunk in _chunks(path, entity):
         batch = chunk.to_record_batch()
-        if "Scalars:scalars" in batch.schema.names:
+        if column in batch.schema.names:
             steps, times = batch.column(rl.STEP).to_pylist(), batch.column(rl.TIME).to_pylist()
             out |= dict(zip(steps, times, strict=True))
     return out
@@ -384,3 +384,180 @@ def test_statistics_sent_in_batches_are_the_rows_logged_one_by_one(
         assert sorted(values) == [s.step for s in stats]
         assert values == _column(converted, entity, "Scalars:scalars")
         assert _times(live, entity) == _times(converted, entity)
+
+
+@pytest.mark.parametrize("n", [0, 5])
+def test_points_batches_are_the_archetypes(n: int) -> None:
+    """A frame's particles go as component batches made directly: the same descriptors and
+    arrays as the ``Points2D`` archetype's."""
+    rng = np.random.default_rng(n)
+    xy = rng.normal(size=(n, 2)).astype(np.float32)
+    radii = rng.random(n).astype(np.float32)
+    colours = rng.integers(0, 256, (n, 3)).astype(np.uint8)
+    want = rr.Points2D(xy, radii=radii, colors=colours).as_component_batches()
+    got = rl.points_batches(xy, radii, colours)
+    assert len(got) == len(want) == 3
+    for g, w in zip(got, want, strict=True):
+        assert g.component_descriptor() == w.component_descriptor()
+        assert g.as_arrow_array().equals(w.as_arrow_array())
+
+
+def test_colour_bar_labels_stand_at_static_anchors(live_run: tuple[Path, MemoryRecord]) -> None:
+    """The labels' places are logged once, static, above and below the bar; each frame logs
+    its two texts alone."""
+    path, keep = live_run
+    assert keep.info is not None
+    chunks = _chunks(path, "/" + rl.LEGEND_LABELS)
+    static = [c.to_record_batch() for c in chunks if c.is_static]
+    assert len(static) == 1 and "Points2D:labels" not in static[0].schema.names
+    bottom, top = layout.legend_ends(keep.info)  # type: ignore[misc]
+    offset = layout.LABEL_OFFSET * (top - bottom)
+    at = np.array([top + offset, bottom - offset])
+    want = np.column_stack((at.real, at.imag)).astype(np.float32).tolist()
+    assert static[0].column("Points2D:positions").to_pylist() == [want]
+    assert static[0].column("Points2D:show_labels").to_pylist() == [[True]]
+    for chunk in chunks:
+        if not chunk.is_static:
+            names = set(chunk.to_record_batch().schema.names)
+            assert "Points2D:labels" in names and "Points2D:positions" not in names
+
+
+def test_colormap_clips_and_takes_nan_as_zero() -> None:
+    dark, middle, bright = colors._CMAP_RGB[[0, 2, 4]].astype(np.uint8)
+    got = colors.colormap(np.array([np.nan, np.inf, -np.inf, -0.5, 0.0, 0.5, 1.0, 2.0]))
+    assert got.dtype == np.uint8 and got.shape == (8, 3)
+    want = [dark, bright, dark, dark, dark, middle, bright, bright]
+    np.testing.assert_array_equal(got, np.array(want))
+    assert colors.colormap(np.empty(0)).shape == (0, 3)
+
+
+FRAME_COLUMNS = (
+    ("/" + rl.PARTICLES, "Points2D:positions"),
+    ("/" + rl.PARTICLES, "Points2D:radii"),
+    ("/" + rl.PARTICLES, "Points2D:colors"),
+    ("/" + rl.PARTICLES, "particle_id"),
+    ("/" + rl.LEGEND_LABELS, "Points2D:labels"),
+)
+
+
+def _frame_rows(path: Path) -> dict[tuple[str, str], dict[int, Any]]:
+    return {(entity, name): _column(path, entity, name) for entity, name in FRAME_COLUMNS}
+
+
+def test_frames_sent_as_columns_are_the_rows_logged_one_by_one(tmp_path: Path) -> None:
+    """send_frames gives the rows log_frame logs frame by frame, a frame with no particles
+    included (no ids at it), at the same steps and times."""
+    rng = np.random.default_rng(2)
+    sizes = [5, 3, 0, 4]
+    frames = [
+        Frame(
+            10 * k,
+            0.01 * k,
+            np.arange(n) + k,
+            rng.normal(size=n) + 1j * rng.normal(size=n),
+            rng.normal(size=n) + 1j * rng.normal(size=n),
+            rng.uniform(0.8, 1.2, n),
+        )
+        for k, n in enumerate(sizes)
+    ]
+    info = RunInfo("s", "0", "paper", {}, np.array([0j, 4 + 4j]), np.ones(2), np.empty((0, 2)))
+    style = rl.FrameStyle.of(info)
+    assert style.legend is not None
+    rows, times = {}, {}
+    for way in ("logged", "sent"):
+        rec, rrd = rl.open_rrd(tmp_path / f"{way}.rrd", "s")
+        rl.log_run_info(rec, info)
+        if way == "logged":
+            for frame in frames:
+                rl.log_frame(rec, frame, style)
+        else:
+            rl.send_frames(rec, frames[:1], style)
+            rl.send_frames(rec, frames[1:], style)
+        rl.close_rrd(rec, rrd)
+        path = tmp_path / f"{way}.rrd"
+        rows[way] = _frame_rows(path)
+        times[way] = [_times(path, entity, name) for entity, name in FRAME_COLUMNS]
+    assert rows["sent"] == rows["logged"] and times["sent"] == times["logged"]
+    positions = rows["sent"][("/" + rl.PARTICLES, "Points2D:positions")]
+    assert sorted(positions) == [0, 10, 20, 30] and positions[20] == []
+    assert sorted(rows["sent"][("/" + rl.PARTICLES, "particle_id")]) == [0, 10, 30]
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+def test_the_live_recorder_sends_frames_in_batches(tmp_path: Path, batch: int) -> None:
+    """The live recorder's frames, sent ``frames_batch`` at a time (7 frames over 300 steps:
+    a batch left over at the end), are the converter's, frame by frame."""
+    keep, _ = _run(granflow.load_scene("small_hopper"), tmp_path / "live", frames_batch=batch)
+    live, converted = tmp_path / "live" / "run.rrd", tmp_path / "converted.rrd"
+    convert_record(keep, converted)
+    assert len(list(keep.frames())) == 7
+    assert _frame_rows(live) == _frame_rows(converted)
+    steps = sorted(_frame_rows(live)[("/" + rl.PARTICLES, "Points2D:positions")])
+    assert steps == [f.step for f in keep.frames()]
+
+
+class Publisher(granflow.Observer):
+    """Publishes a scalar and an array every 50 steps."""
+
+    trigger = granflow.Periodic(50)
+
+    def observe(self, simulation: granflow.Simulation) -> None:
+        simulation.publish("probe", {"phi": 0.5 * simulation.step, "profile": np.ones(3)})
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+def test_measurements_go_with_the_frames_as_the_converter_logs_them(
+    tmp_path: Path, batch: int
+) -> None:
+    """Published scalars are sent with the frames batch (the last at the end): the rows and
+    times the converter logs one at a time."""
+    keep = MemoryRecord(EVERY, run_id="stand-in")
+    rec = RerunRecorder(every=EVERY, frames_batch=batch)
+    sim = granflow.Simulation(
+        granflow.load_scene("small_hopper"),
+        observers=[rec, Publisher(), keep],
+        output_dir=tmp_path / "live",
+    )
+    sim.run(STEPS)
+    sim.finish()
+    live, converted = tmp_path / "live" / "run.rrd", tmp_path / "converted.rrd"
+    convert_record(keep, converted)
+    entity = f"/{rl.MEASUREMENTS}/probe/phi"
+    values = _column(live, entity, "Scalars:scalars")
+    assert values == {s: [0.5 * s] for s in range(0, STEPS + 1, 50)}
+    assert values == _column(converted, entity, "Scalars:scalars")
+    assert _times(live, entity) == _times(converted, entity)
+    assert not _chunks(live, f"/{rl.MEASUREMENTS}/probe/profile")
+
+
+def _all_rows(path: Path, entity: str, column: str) -> list[tuple[int, Any, Any]]:
+    """(step, time, value) of every row of one entity's ``column``, two at a step included."""
+    rows = []
+    for chunk in _chunks(path, entity):
+        batch = chunk.to_record_batch()
+        if column in batch.schema.names:
+            steps, times = batch.column(rl.STEP).to_pylist(), batch.column(rl.TIME).to_pylist()
+            values = batch.column(column).to_pylist()
+            rows += [r for r in zip(steps, times, values, strict=True) if r[2] is not None]
+    return sorted(rows, key=lambda r: (r[0], str(r[2])))
+
+
+@pytest.mark.parametrize("batch", [1, 4])
+def test_events_go_with_the_frames_as_the_converter_logs_them(tmp_path: Path, batch: int) -> None:
+    """Events are sent with the frames batch: every event's line and level at its step and
+    time, as the converter logs them one at a time (discharges, the run's start and end)."""
+    keep = MemoryRecord(1000, run_id="stand-in")
+    rec = RerunRecorder(every=1000, frames_batch=batch)
+    sim = granflow.Simulation(
+        granflow.load_scene("small_hopper"), observers=[rec, keep], output_dir=tmp_path / "live"
+    )
+    sim.run(6000)
+    sim.finish()
+    live, converted = tmp_path / "live" / "run.rrd", tmp_path / "converted.rrd"
+    convert_record(keep, converted)
+    events = list(keep.events())
+    assert sum(e["type"] == "discharged" for e in events) > 1
+    for column in ("TextLog:text", "TextLog:level"):
+        rows = _all_rows(live, "/" + rl.EVENTS, column)
+        assert len(rows) == len(events)
+        assert rows == _all_rows(converted, "/" + rl.EVENTS, column)

@@ -11,7 +11,7 @@ Entity paths (all under one recording):
 - ``world/walls/lines``: ``LineStrips2D``, one two-point strip per line wall, logged
   whenever the set of line walls changes (gates come and go).
 - ``world/legend/bar``: a static colour bar to the right of the walls; ``world/legend/labels``:
-  ``Points2D`` whose labels give the values at its ends, one row per frame.
+  ``Points2D`` at its ends (static) whose labels give the values there, one row per frame.
 - ``stats/NAME``: ``Scalars``, one entity per statistic.
 - ``measurements/TOPIC/NAME``: ``Scalars`` of the numbers observers publish.
 - ``events``: ``TextLog``, one line per event.
@@ -78,6 +78,7 @@ SERIES_RGB = np.array(
 
 
 _path_part = rr.escape_entity_path_part  # a name as one part of an entity path
+_SCALARS = rr.Scalars.descriptor_scalars()  # the column of a statistic's values
 
 
 def set_time(rec: rr.RecordingStream, step: int, t: float) -> None:
@@ -202,12 +203,24 @@ def log_run_info(
             rr.LineStrips2D(strips, colors=steps, radii=0.5 * layout.BAR_WIDTH),
             static=True,
         )
+        rec.log(
+            LEGEND_LABELS,
+            rr.Points2D(_xy(_label_anchors(ends)), radii=0.0, show_labels=True),
+            static=True,
+        )
     text = json.dumps(
         {"run_id": info.run_id, "version": info.version, "units": info.units, "scene": info.scene},
         indent=2,
         default=str,
     )
     rec.log(RUN, rr.TextDocument(text, media_type="text/plain"), static=True)
+
+
+def _label_anchors(ends: tuple[complex, complex]) -> np.ndarray:
+    """Where the colour bar's two labels stand: above its top and below its bottom."""
+    bottom, top = ends
+    offset = layout.LABEL_OFFSET * (top - bottom)
+    return np.array([top + offset, bottom - offset])
 
 
 def log_line_walls(rec: rr.RecordingStream, segments: np.ndarray) -> None:
@@ -237,31 +250,85 @@ class FrameStyle:
         return cls(color_by, speed_scale, info.units, layout.legend_ends(info))
 
 
+_POSITIONS = rr.Points2D.descriptor_positions()
+_RADII = rr.Points2D.descriptor_radii()
+_COLORS = rr.Points2D.descriptor_colors()
+_LABELS = rr.Points2D.descriptor_labels()
+
+
+def points_batches(
+    xy: np.ndarray, radii: np.ndarray, colours: np.ndarray
+) -> list[rr.DescribedComponentBatch]:
+    """The component batches of ``Points2D(xy, radii=radii, colors=colours)``, made
+    directly (a third of the archetype's cost: a frame makes one every time)."""
+    return [
+        rr.components.Position2DBatch(xy).described(_POSITIONS),
+        rr.components.RadiusBatch(radii).described(_RADII),
+        rr.components.ColorBatch(colours).described(_COLORS),
+    ]
+
+
+def _frame_rows(
+    frame: Frame, style: FrameStyle
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str] | None]:
+    """What a frame logs: its positions, radii and colours, and the colour bar's labels
+    (None without a bar)."""
+    low, high = colors.color_range(frame, style.color_by, style.speed_scale)
+    colours = colors.particle_colors(frame, style.color_by, style.speed_scale, scale=(low, high))
+    labels = None
+    if style.legend is not None:
+        fixed = style.speed_scale is not None
+        labels = colors.legend_labels(low, high, style.color_by, style.units, fixed=fixed)
+    return _xy(frame.pos), 0.5 * np.asarray(frame.diam, np.float32), colours, labels
+
+
 def log_frame(rec: rr.RecordingStream, frame: Frame, style: FrameStyle = FrameStyle()) -> None:
     """The particles of ``frame`` as ``Points2D`` at its step and time, and the values at
-    the ends of the colour bar."""
+    the ends of the colour bar (the labels alone: ``log_run_info`` placed them)."""
     set_time(rec, frame.step, frame.t)
-    ids = np.asarray(frame.ids, np.int64)
-    low, high = colors.color_range(frame, style.color_by, style.speed_scale)
-    rec.log(
-        PARTICLES,
-        rr.Points2D(
-            _xy(frame.pos),
-            radii=0.5 * np.asarray(frame.diam, np.float32),
-            colors=colors.particle_colors(
-                frame, style.color_by, style.speed_scale, scale=(low, high)
-            ),
-        ),
-        *([rr.AnyValues(particle_id=ids)] if len(ids) else []),
-    )
+    xy, radii, colours, labels = _frame_rows(frame, style)
+    batches = points_batches(xy, radii, colours)
+    if len(frame.ids):
+        batches += rr.AnyValues(particle_id=np.asarray(frame.ids, np.int64)).as_component_batches()
+    rec.log(PARTICLES, batches)
+    if labels is not None:
+        rec.log(LEGEND_LABELS, [rr.components.TextBatch(labels).described(_LABELS)])
+
+
+def _time_columns(steps: Sequence[int], times: Sequence[float]) -> list[rr.TimeColumn]:
+    """The step and time timelines of rows sent as columns."""
+    return [
+        rr.TimeColumn(STEP, sequence=np.asarray(steps, np.int64)),
+        rr.TimeColumn(TIME, duration=np.asarray(times, np.float64)),
+    ]
+
+
+def send_frames(
+    rec: rr.RecordingStream, frames: Sequence[Frame], style: FrameStyle = FrameStyle()
+) -> None:
+    """Frames as columns at their steps and times: the rows ``log_frame`` logs one at a
+    time, in a call for the particles, one for their ids (at the frames that have any) and
+    one for the colour bar's labels."""
+    if not frames:
+        return
+    rows = [_frame_rows(frame, style) for frame in frames]
+    lengths = np.array([len(frame.ids) for frame in frames])
+    indexes = _time_columns([f.step for f in frames], [f.t for f in frames])
+    parts = [np.concatenate([row[k] for row in rows]) for k in range(3)]
+    batches = points_batches(*parts)
+    columns = [rr.ComponentColumn(b.component_descriptor(), b, lengths=lengths) for b in batches]
+    rec.send_columns(PARTICLES, indexes=indexes, columns=columns)
+    some = [k for k, n in enumerate(lengths) if n]
+    if some:
+        ids = np.concatenate([np.asarray(frames[k].ids, np.int64) for k in some])
+        (batch,) = rr.AnyValues(particle_id=ids).as_component_batches()
+        column = rr.ComponentColumn(batch.component_descriptor(), batch, lengths=lengths[some])
+        at = _time_columns([frames[k].step for k in some], [frames[k].t for k in some])
+        rec.send_columns(PARTICLES, indexes=at, columns=[column])
     if style.legend is not None:
-        labels = colors.legend_labels(
-            low, high, style.color_by, style.units, fixed=style.speed_scale is not None
-        )
-        bottom, top = style.legend
-        offset = layout.LABEL_OFFSET * (top - bottom)
-        at = np.array([top + offset, bottom - offset])
-        rec.log(LEGEND_LABELS, rr.Points2D(_xy(at), radii=0.0, labels=labels, show_labels=True))
+        texts = rr.components.TextBatch([text for row in rows for text in row[3] or ()])
+        column = rr.ComponentColumn(_LABELS, texts, lengths=[2] * len(rows))
+        rec.send_columns(LEGEND_LABELS, indexes=indexes, columns=[column])
 
 
 def log_series_names(rec: rr.RecordingStream, names: Iterable[str], root: str = STATS) -> None:
@@ -287,27 +354,47 @@ def send_statistics(rec: rr.RecordingStream, samples: Sequence[Statistics]) -> N
     times: the rows ``log_statistics`` logs one at a time, in one call per statistic."""
     if not samples:
         return
-    indexes = [
-        rr.TimeColumn(STEP, sequence=[int(s.step) for s in samples]),
-        rr.TimeColumn(TIME, duration=[float(s.t) for s in samples]),
-    ]
+    n = len(samples)
+    indexes = _time_columns([s.step for s in samples], [s.t for s in samples])
     for name in samples[0].values:
-        column = rr.Scalars.columns(scalars=[float(s.values[name]) for s in samples])
-        rec.send_columns(f"{STATS}/{_path_part(name)}", indexes=indexes, columns=column)
+        values = np.fromiter((s.values[name] for s in samples), np.float64, n)
+        column = rr.ComponentColumn(_SCALARS, rr.components.ScalarBatch(values))  # one a row
+        rec.send_columns(f"{STATS}/{_path_part(name)}", indexes=indexes, columns=[column])
+
+
+def measurement_scalars(topic: str, values: Mapping[str, Any]) -> list[tuple[str, float]]:
+    """The entity paths and values of a published measurement's scalar numbers, under
+    ``measurements/TOPIC/NAME`` (arrays and other values are left out)."""
+    return [
+        (f"{MEASUREMENTS}/{_path_part(topic)}/{_path_part(name)}", float(value))
+        for name, value in values.items()
+        if isinstance(value, bool | int | float | np.number)
+        or (isinstance(value, np.ndarray) and value.ndim == 0)
+    ]
 
 
 def log_measurement(
     rec: rr.RecordingStream, step: int, t: float, topic: str, values: Mapping[str, Any]
 ) -> None:
-    """The scalar numbers of a published measurement under ``measurements/TOPIC/NAME``
-    (arrays and other values are left out)."""
+    """The scalar numbers of a published measurement as ``Scalars`` (``measurement_scalars``)."""
     set_time(rec, step, t)
-    for name, value in values.items():
-        if isinstance(value, bool | int | float | np.number) or (
-            isinstance(value, np.ndarray) and value.ndim == 0
-        ):
-            path = f"{MEASUREMENTS}/{_path_part(topic)}/{_path_part(name)}"
-            rec.log(path, rr.Scalars(float(value)))
+    for path, value in measurement_scalars(topic, values):
+        rec.log(path, rr.Scalars(value))
+
+
+def send_measurements(
+    rec: rr.RecordingStream, rows: Sequence[tuple[int, float, str, float]]
+) -> None:
+    """Rows (step, time, entity path, value) of ``measurement_scalars`` as one column per
+    path: the rows ``log_measurement`` logs one at a time."""
+    paths: dict[str, list[tuple[int, float, float]]] = {}
+    for step, t, path, value in rows:
+        paths.setdefault(path, []).append((step, t, value))
+    for path, kept in paths.items():
+        steps, times, values = zip(*kept, strict=True)
+        batch = rr.components.ScalarBatch(np.asarray(values, np.float64))
+        column = rr.ComponentColumn(_SCALARS, batch)  # one a row
+        rec.send_columns(path, indexes=_time_columns(steps, times), columns=[column])
 
 
 def event_text(event: Mapping[str, Any]) -> str:
@@ -324,8 +411,24 @@ def event_text(event: Mapping[str, Any]) -> str:
     return text
 
 
+def event_level(event: Mapping[str, Any]) -> str:
+    """The ``TextLog`` level of an event dict."""
+    return _EVENT_LEVELS.get(str(event["type"]), "INFO")
+
+
 def log_event(rec: rr.RecordingStream, event: Mapping[str, Any]) -> None:
     """An event dict (type, step, t, ids, ...) as a ``TextLog`` line at ``events``."""
     set_time(rec, int(event["step"]), float(event["t"]))
-    level = _EVENT_LEVELS.get(str(event["type"]), "INFO")
-    rec.log(EVENTS, rr.TextLog(event_text(event), level=level))
+    rec.log(EVENTS, rr.TextLog(event_text(event), level=event_level(event)))
+
+
+def send_events(rec: rr.RecordingStream, events: Sequence[Mapping[str, Any]]) -> None:
+    """Event dicts as ``TextLog`` columns at their steps and times: the rows ``log_event``
+    logs one at a time, in one call."""
+    if not events:
+        return
+    indexes = _time_columns([int(e["step"]) for e in events], [float(e["t"]) for e in events])
+    columns = rr.TextLog.columns(
+        text=[event_text(e) for e in events], level=[event_level(e) for e in events]
+    )
+    rec.send_columns(EVENTS, indexes=indexes, columns=columns)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import weakref
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -15,24 +16,51 @@ from granflow.params import Param, declare, integer, one_of, optional, positive_
 from granflow.record import rerun_log as rl
 from granflow.record.capture import frame_of, line_walls_of, run_info_of, statistics_of
 from granflow.record.colors import COLOR_MODES
-from granflow.record.model import Statistics
+from granflow.record.model import Frame, Statistics
 from granflow.record.rates import OUTFLOW_RATE, OutflowRate
 from granflow.record.rrd_file import RrdFile
 from granflow.triggers import Periodic
 
 
-def _close_unfinished(rec: Any, rrd: RrdFile, pending: list[Statistics]) -> None:
+@dataclass
+class Unsent:
+    """What the recorder keeps until it sends a batch: frames with the events and the
+    measurements (step, time, entity path, value) since the last frames were sent, and
+    statistics samples."""
+
+    frames: list[Frame] = field(default_factory=list)
+    events: list[dict[str, Any]] = field(default_factory=list)
+    measured: list[tuple[int, float, str, float]] = field(default_factory=list)
+    statistics: list[Statistics] = field(default_factory=list)
+
+    def send_frames(self, rec: Any, style: rl.FrameStyle) -> None:
+        rl.send_frames(rec, self.frames, style)
+        rl.send_events(rec, self.events)
+        rl.send_measurements(rec, self.measured)
+        self.frames.clear()
+        self.events.clear()
+        self.measured.clear()
+
+    def send_statistics(self, rec: Any) -> None:
+        rl.send_statistics(rec, self.statistics)
+        self.statistics.clear()
+
+
+def _close_unfinished(rec: Any, rrd: RrdFile, unsent: Unsent, style: rl.FrameStyle) -> None:
     """Close the recording of a run that ended without its end (an exception): the file
-    keeps what reached it and the statistics samples not yet sent; a write the disk refused
-    was, or will be, reported by the run."""
+    keeps what reached it and what was not sent yet; a write the disk refused was, or will
+    be, reported by the run."""
     with contextlib.suppress(OSError):
-        rl.send_statistics(rec, pending)
+        unsent.send_frames(rec, style)
+        unsent.send_statistics(rec)
         rl.close_rrd(rec, rrd)
 
 
 class RerunRecorder(LiveRecorder):
     """Logs a frame and the statistics every ``every`` steps and at the end, and every
     event, to ``file`` in the run's output folder (nothing is written without one).
+    Frames are sent ``frames_batch`` at a time, as columns (1 sends each as it comes), with
+    the events and the measurements published since the last were sent.
 
     Particles are coloured by ``color_by``: "speed" (from the 5th to the 95th percentile of
     the frame's speeds, or from 0 to ``speed_scale`` when given), "density" (how many
@@ -60,6 +88,7 @@ class RerunRecorder(LiveRecorder):
         ),
         stream_to=Param(optional(text), "a viewer's gRPC URL that the run streams to as well"),
         stats_batch=Param(integer(low=1), "statistics samples sent together"),
+        frames_batch=Param(integer(low=1), "frames sent together"),
     )
     def __init__(
         self,
@@ -69,10 +98,12 @@ class RerunRecorder(LiveRecorder):
         speed_scale: float | None = None,
         stream_to: str | None = None,
         stats_batch: int = 10,
+        frames_batch: int = 10,
     ) -> None:
         self.trigger = Periodic(every)
         self.stats_batch = stats_batch
-        self._pending: list[Statistics] = []  # statistics samples not yet sent
+        self.frames_batch = frames_batch
+        self._unsent = Unsent()
         self.file = file
         self.color_by = color_by
         self.speed_scale = speed_scale
@@ -82,7 +113,7 @@ class RerunRecorder(LiveRecorder):
         self.rec: Any = None
         self._rrd: RrdFile | None = None
         self._finalizer: (
-            weakref.finalize[[Any, RrdFile, list[Statistics]], RerunRecorder] | None
+            weakref.finalize[[Any, RrdFile, Unsent, rl.FrameStyle], RerunRecorder] | None
         ) = None
         self._walls: np.ndarray | None = None
         self._last_step: int | None = None
@@ -106,7 +137,7 @@ class RerunRecorder(LiveRecorder):
             stream_to=self.stream_to,
         )
         self._finalizer = weakref.finalize(
-            self, _close_unfinished, self.rec, self._rrd, self._pending
+            self, _close_unfinished, self.rec, self._rrd, self._unsent, self._style
         )
         rl.log_series_names(self.rec, names)
         rl.log_run_info(self.rec, info, simulation.step, simulation.time)
@@ -118,15 +149,14 @@ class RerunRecorder(LiveRecorder):
             return
         self._sync_walls(simulation)
         self._last_step = simulation.step
-        rl.log_frame(self.rec, frame_of(simulation), self._style)
-        self._pending.append(self._outflow(statistics_of(simulation)))
-        if len(self._pending) >= self.stats_batch:
-            self._send_statistics()
+        unsent = self._unsent
+        unsent.frames.append(frame_of(simulation))
+        if len(unsent.frames) >= self.frames_batch:
+            unsent.send_frames(self.rec, self._style)
+        unsent.statistics.append(self._outflow(statistics_of(simulation)))
+        if len(unsent.statistics) >= self.stats_batch:
+            unsent.send_statistics(self.rec)
         self._check()
-
-    def _send_statistics(self) -> None:
-        rl.send_statistics(self.rec, self._pending)
-        self._pending.clear()  # the list the finalizer holds
 
     def _check(self) -> None:
         """End the run (an OSError naming the file) once the disk has refused a write."""
@@ -144,20 +174,22 @@ class RerunRecorder(LiveRecorder):
     def on_event(self, simulation: Simulation, event: Event) -> None:
         if self.rec is not None:
             self._sync_walls(simulation)
-            rl.log_event(self.rec, event.to_dict())
+            self._unsent.events.append(event.to_dict())
             self._check()
 
     def on_publish(self, simulation: Simulation, topic: str, values: dict[str, Any]) -> None:
         if self.rec is not None:
-            rl.log_measurement(self.rec, simulation.step, simulation.time, topic, values)
-            self._check()
+            step, t = simulation.step, simulation.time
+            scalars = rl.measurement_scalars(topic, values)
+            self._unsent.measured += [(step, t, path, value) for path, value in scalars]
 
     def end(self, simulation: Simulation, summary: dict[str, Any]) -> None:
         if self.rec is None or self._rrd is None:
             return
         if self._last_step != simulation.step:  # the final state, off the trigger's grid
             self.observe(simulation)
-        self._send_statistics()
+        self._unsent.send_frames(self.rec, self._style)
+        self._unsent.send_statistics(self.rec)
         if self._finalizer is not None:
             self._finalizer.detach()
         rec, rrd, self.rec, self._rrd = self.rec, self._rrd, None, None
