@@ -62,7 +62,7 @@ def color_range(
 ) -> tuple[float, float]:
     """The values at the dark and the bright end of the colour scale for ``frame``: for
     speed the 5th and 95th percentiles of its speeds (or 0 and ``speed_scale`` when given),
-    for density 0 and 6 neighbours, for spin -s and s, s the 95th percentile of |omega|
+    for density 0 and 6 neighbours, for spin -s and s, s the 95th percentile of ``|omega|``
     (clockwise dark, counter-clockwise bright)."""
     if color_by == "density":
         return 0.0, DENSITY_FULL

@@ -3,14 +3,14 @@ the 2D form of LAMMPS's rolling models. A force-law plugin like the others, off 
 scene lists it under ``[forces.rolling_resistance]``; it needs ``[rotation]``.
 
 With omega_r = omega_i - omega_j (a wall's omega is 0) and the rolling radius R =
-r_i r_j / (r_i + r_j) (r_i against a flat line wall), the torque on i (its reaction on j) is
+r_i r_j / (r_i + r_j) (r_i against a flat line wall), the torque on i (its reaction on j) is::
 
     T_r = -mu_r R |F_n| sign(omega_r) - gamma_r m_eff R^2 omega_r,
 
 a constant torque, the classic rolling friction of a surface that gives under the contact,
-and an optional viscous one. The constant part is bounded by m_eff R^2 |omega_r| / dt, the
+and an optional viscous one. The constant part is bounded by ``m_eff R^2 |omega_r| / dt``, the
 torque that would stop the relative rotation within one step: it is the constant one above
-|omega_r| = mu_r |F_n| dt / (m_eff R) (1e-3 rad/s for a resting d0 disc at dt = 1e-4 s) and
+``|omega_r| = mu_r |F_n| dt / (m_eff R)`` (1e-3 rad/s for a resting d0 disc at dt = 1e-4 s) and
 below it lets a disc come to rest instead of rocking by a step's torque each step.
 """
 
@@ -25,7 +25,7 @@ from granflow.params import Param, declare, non_negative_real
 
 
 class RollingResistance(ForceLaw):
-    """T_r = -mu_r R |F_n| sign(omega_r) - gamma_r m_eff R^2 omega_r on each contact (see
+    """``T_r = -mu_r R |F_n| sign(omega_r) - gamma_r m_eff R^2 omega_r`` on each contact (see
     the module); ``mu_r`` dimensionless, ``gamma_r`` in 1/s."""
 
     phase = "tangential"  # after the normal laws, whose |F_n| it reads
