@@ -88,6 +88,14 @@ def test_report_from_a_live_record(tmp_path: Path) -> None:
     assert results["particles_remaining"] == summary["particles_remaining"]
     assert 10 < results["discharge_rate"] < 200  # particles/s through a 7 d0 outlet
     assert results["density_source"].startswith("density observer")
+    # the waves: the material's speed at each height from the frames, the holes against it
+    speed = analysis.arrays["axis_speed"]
+    assert speed.shape == analysis.arrays["density_heights"].shape
+    assert results["material_speed_median"] < 0
+    assert results["axis_speed_source"].startswith("recorded frames")
+    assert isinstance(results["holes_count"], int)
+    assert len(analysis.arrays["holes_lab_speed"]) == results["holes_count"]
+    assert math.isfinite(results["kinematic_speed_median"])
     names = {p.name for p in paths}
     assert {"snapshots.png", "space_time_density.png", "outflow.png", "spectrum.png"} <= names
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..record.jsonable import jsonable
 from ..record.model import Frame, Record, Statistics
+from .axis_waves import axis_waves
 from .beverloo import RHO, K, coefficient
 from .density import BOX, AxisColumn, WindowMean
 from .discharge import discharge_rate, flow_state
@@ -34,7 +35,6 @@ from .spectrum import (
     shot_noise_spectrum,
 )
 from .stagnant import stagnant_ids
-from .waves import wave_speed, wave_split
 
 
 @dataclass
@@ -267,25 +267,12 @@ def analyze(record: Record) -> Analysis:
         r["density_probe_mean"] = float(np.mean(probe[steady]))
         r["density_probe_var"] = float(np.var(probe[steady]))
     axis = density_arrays.get("density_axis", np.empty((0, 0)))
-    if steady.sum() > 64 and axis.shape[1] >= 9:
-        heights = column.heights(9)
-        v, lag = wave_speed(t_density[steady], heights, axis[steady][:, :9])
-        r["wave_speed"] = v  # d0/s, > 0: density fluctuations travel upwards
-        r["wave_lag_per_box_s"] = lag
-        r["axis_flow_speed"] = axis_speed = _axis_flow(frames, steady_window)  # < 0: down
-        if math.isfinite(axis_speed) and axis_speed != 0:
-            # waves at the material's speed alias in k above |v| / (2 box): fit below that
-            f_max = abs(axis_speed) / (2 * column.box)
-            split = wave_split(
-                t_density[steady], density_arrays["density_heights"], axis[steady], f_max=f_max
-            )
-            r.update(
-                wave_up_fraction=split.up_fraction,  # share of k-omega power moving up
-                wave_up_speed=split.up_speed,
-                wave_down_speed=split.down_speed,
-                wave_split_f_max_hz=f_max,
-            )
     steady_frames = [f for f in frames if steady_window[0] <= f.t <= steady_window[1]]
+    r["axis_flow_speed"] = _axis_flow(frames, steady_window)  # < 0: down
+    if steady.sum() > 64 and axis.shape[1] >= 9:
+        wave_info, wave_arrays = axis_waves(t_density[steady], axis[steady], steady_frames, column)
+        r.update(wave_info)
+        result.arrays.update(wave_arrays)
     speeds = _probe_speeds(steady_frames, column)
     speed = float(speeds.mean()) if speeds.size else float("nan")
     r["probe_speed"] = speed
