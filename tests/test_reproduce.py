@@ -63,14 +63,16 @@ def test_reproduce_quick_writes_table_json_and_figures(tmp_path: Path) -> None:
     assert main(args) == 0
     table = (out / "results.md").read_text()
     assert "Mode: **quick**" in table
-    assert "holes near the outlet travel upwards" in table and "θ = 150°" in table
+    assert 'Fig. 1 (θ = 30°): "close to the outlet large holes appear' in table
+    assert "θ = 150°" in table
     assert 'Rotation: "omission of the rotational degree of freedom' in table
     results = json.loads((out / "results.json").read_text())
     assert results["mode"] == "quick"
     assert set(results["claims"]) == {"fig1", "rotation", "waves"}
     assert results["claims"]["rotation"]["on"]["seeds"] == [1, 2]
     assert results["claims"]["fig1"]["seeds"] == [1, 2]
-    assert set(results["claims"]["waves"]) == {"10", "30"}
+    assert set(results["claims"]["waves"]) == {"fig1", "theta"}  # fig2 was not run
+    assert set(results["claims"]["waves"]["theta"]) == {"10", "30"}
     assert [s["seed"] for s in results["fig4"]["seeds"]] == [1, 2]
     assert (out / "fig1_snapshots.png").is_file() and (out / "waves_theta.png").is_file()
     records = sorted(runs.glob("fig4/runs/*/run.mcap"))

@@ -27,6 +27,7 @@ from .numbers import (
 )
 from .rotation import rotation_claim
 from .runs import JAM_AFTER, Reproduction
+from .waves import waves_claim
 
 PAPER_FIG4_REMAINING = 314  # Fig. 4: particles left at theta = 150 degrees
 
@@ -83,7 +84,7 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             "fig1_snapshots.png",
         )
     rotation_claim(numbers, add)
-    waves_claim(done, numbers, add)
+    waves_claim(numbers, add)
     if "spectrum" in numbers:
         spectrum_claim(numbers["spectrum"], add)
     friction_claims(done, add)
@@ -137,59 +138,6 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             "fig3_probe_density.png",
         )
     return rows
-
-
-def waves_claim(done: Reproduction, numbers: dict[str, Any], add: Any) -> None:
-    """Claim 1: holes travel upwards (the k-omega split and the correlation lag)."""
-    runs = done.ensembles
-    parts = []
-    for label in ("fig1", "fig2"):
-        if label in runs:
-            r = runs[label]
-            up = Estimate.of(r.values("analysis", "wave_up_fraction"))
-            parts.append(
-                f"{label} ({seeds_text(r)}, {seconds(r):.0f} s): share of k-ω power moving up "
-                f"{up.text(2)}, up {Estimate.of(r.values('analysis', 'wave_up_speed')).text(2)} "
-                f"and down {Estimate.of(r.values('analysis', 'wave_down_speed')).text(2)} d0/s; "
-                "the correlation lag gives "
-                f"{Estimate.of(r.values('analysis', 'wave_speed')).text(2)} d0/s where the "
-                f"material moves at {Estimate.of(r.values('analysis', 'axis_flow_speed')).text(2)}"
-            )
-    waves = numbers.get("waves", {})
-    if waves:
-        shares = ", ".join(
-            f"{theta}°: {_pm(w['up_fraction'], w['up_fraction_sem'], 2)}"
-            for theta, w in waves.items()
-        )
-        first = next(iter(waves.values()))
-        parts.append(
-            f"the share moving up against θ ({len(first['seeds'])} seeds, "
-            f"{first['duration_s']:.0f} s each): {shares}"
-        )
-    if not parts:
-        return
-    fig1_up = (
-        Estimate.of(runs["fig1"].values("analysis", "wave_up_fraction")) if "fig1" in runs else None
-    )
-    mostly_up = fig1_up is not None and fig1_up.mean is not None and fig1_up.mean > 0.5
-    half = [
-        f"{t}°"
-        for t, w in waves.items()
-        if number(w.get("up_fraction")) and w["up_fraction"] >= 0.4
-    ]
-    verdict = (
-        "reproduced"
-        if mostly_up
-        else "not reproduced at θ = 30°: most power moves down with the flow"
-        + (f"; about half moves up at {', '.join(half)}" if half else "")
-    )
-    add(
-        "Figs. 1, 2: low-density holes near the outlet travel upwards",
-        "; ".join(parts),
-        verdict,
-        ["fig1", "fig2", "waves"],
-        "fig2_space_time_density.png",
-    )
 
 
 def spectrum_claim(n: dict[str, Any], add: Any) -> None:

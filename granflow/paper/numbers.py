@@ -172,29 +172,6 @@ def _study_rows(folder: Path) -> list[dict[str, Any]]:
     return ok_rows(folder)[0]
 
 
-def waves_numbers(folder: Path) -> dict[str, Any]:
-    """The k-omega split against the opening angle: per angle, the share of power moving
-    up and the up and down speeds, each over the seeds."""
-    out: dict[str, Any] = {}
-    rows = _study_rows(folder)
-    for theta in sorted({r["theta"] for r in rows}, key=float):
-        members = [r for r in rows if r["theta"] == theta]
-        entry: dict[str, Any] = {
-            "seeds": sorted(r["seed"] for r in members),
-            "duration_s": max(float(r.get("simulated_time") or 0.0) for r in members),
-        }
-        for name, key in (
-            ("up_fraction", "wave_up_fraction"),
-            ("up_speed", "wave_up_speed"),
-            ("down_speed", "wave_down_speed"),
-            ("flow_speed", "axis_flow_speed"),
-        ):
-            est = Estimate.of([r.get(key) for r in members])
-            entry[name], entry[f"{name}_sem"] = est.mean, est.sem
-        out[str(theta)] = entry
-    return out
-
-
 def beverloo_numbers(folder: Path) -> dict[str, Any]:
     """The Beverloo fits of the outlet study (exponent fixed at 3/2, and free)."""
     from ..study.beverloo import write_fits
@@ -229,8 +206,10 @@ def claim_numbers(done: Reproduction) -> dict[str, Any]:
         out["rotation"] = rotation_numbers(done.ensembles["fig1"], done.ensembles["fig1_rotation"])
     if "fig3" in done.ensembles:
         out["spectrum"] = spectrum_numbers(done.ensembles["fig3"])
-    if "waves" in done.studies:
-        out["waves"] = waves_numbers(done.studies["waves"])
+    from .waves import waves_numbers  # it reads this module's rule and durations
+
+    if waves := waves_numbers(done):
+        out["waves"] = waves
     if "beverloo" in done.studies:
         out["beverloo"] = beverloo_numbers(done.studies["beverloo"])
     return out

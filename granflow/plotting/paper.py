@@ -156,31 +156,37 @@ def ensemble_spectrum(result: RunResult, numbers: dict[str, Any], path: Path) ->
     return True
 
 
-def waves_figure(waves: dict[str, Any], path: Path) -> bool:
-    """The share of k-omega power moving up, and the up and down speeds, against theta."""
-    if not waves:
+def waves_figure(theta: dict[str, Any], path: Path) -> bool:
+    """The holes against the opening angle (the ``waves`` study): their median speed in the
+    lab and against the material beside the material's and the kinematic-wave speed, and
+    the shares moving up; each a mean over the seeds ± its standard error."""
+    if not theta:
         return False
-    theta = [float(t) for t in waves]
-    fig, (left, right) = plt.subplots(1, 2, figsize=(8, 3.4))
-    w = list(waves.values())
+    angles = [float(t) for t in theta]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(8.5, 3.6))
+    w = list(theta.values())
 
-    def bars(ax: Any, key: str, label: str) -> None:
+    def bars(ax: Any, key: str, label: str, **style: Any) -> None:
         err = [x.get(f"{key}_sem") or 0.0 for x in w]
         y = [np.nan if x.get(key) is None else x[key] for x in w]
-        ax.errorbar(theta, y, yerr=err, fmt="o-", capsize=3, label=label)
+        ax.errorbar(angles, y, yerr=err, capsize=3, label=label, **style)
 
-    bars(left, "up_fraction", "up")
-    left.axhline(0.5, color="0.5", lw=0.7, ls=":")
+    bars(left, "lab_speed", "holes, lab", fmt="o-")
+    bars(left, "relative_speed", "holes, against the material", fmt="s-")
+    bars(left, "material_speed", "material on the axis", fmt="^--", color="0.4")
+    bars(left, "kinematic_speed", "kinematic wave dq/dρ", fmt="d:", color="0.6")
+    left.axhline(0.0, color="0.5", lw=0.7)
     left.set_xlabel("opening angle θ (degrees)")
-    left.set_ylabel("share of fluctuation power moving up")
-    bars(right, "up_speed", "up")
-    bars(right, "down_speed", "down")
-    bars(right, "flow_speed", "material on the axis")
-    right.axhline(0.0, color="0.5", lw=0.7)
+    left.set_ylabel("median speed (d0/s, > 0 upwards)")
+    left.legend(fontsize=7)
+    bars(right, "up_relative_share", "against the material", fmt="s-")
+    bars(right, "up_lab_share", "in the lab", fmt="o-")
+    right.axhline(0.5, color="0.5", lw=0.7, ls=":")
+    right.set_ylim(-0.05, 1.05)
     right.set_xlabel("opening angle θ (degrees)")
-    right.set_ylabel("speed (d0/s, > 0 upwards)")
+    right.set_ylabel("share of holes moving up")
     right.legend(fontsize=7)
-    fig.suptitle("density waves by direction (k-ω split), mean ± seed standard error", fontsize=9)
+    fig.suptitle("holes in the axis density, mean over seeds ± standard error", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -227,7 +233,7 @@ def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any
                 "fig3" in runs and ensemble_spectrum(runs["fig3"], numbers.get("spectrum", {}), p)
             ),
         ),
-        ("waves_theta.png", lambda p: waves_figure(numbers.get("waves", {}), p)),
+        ("waves_theta.png", lambda p: waves_figure(numbers.get("waves", {}).get("theta", {}), p)),
     ]
     for name, draw in figures:
         if draw(out_dir / name):

@@ -1,0 +1,79 @@
+"""The density-wave rows of the claims table: one per figure, each direction decided by the
+table's rule (more than two seed standard errors from zero)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from granflow.analysis.axis_waves import bulk_rows
+from granflow.paper.waves import (
+    FIG1_QUOTE,
+    FIG2_QUOTE,
+    direction,
+    fig1_verdict,
+    fig2_verdict,
+    waves_claim,
+)
+
+
+def test_a_direction_needs_two_errors_and_an_error() -> None:
+    assert direction(3.0, 1.0) == "up"
+    assert direction(-3.0, 1.0) == "down"
+    assert direction(1.9, 1.0) == "neither"
+    assert direction(3.0, None) is None and direction(None, 1.0) is None
+
+
+def _numbers(lab: float, relative: float, attenuation: float) -> dict[str, Any]:
+    """Figure numbers of four seeds, every error 0.5."""
+    n: dict[str, Any] = {"seeds": [1, 2, 3, 4], "duration_s": 28.0, "holes_total": 40}
+    for name, value in (
+        ("lab_speed", lab),
+        ("relative_speed", relative),
+        ("attenuation", attenuation),
+        ("material_speed", -6.4),
+        ("steady_s", 15.0),
+    ):
+        n[name], n[f"{name}_sem"] = value, 0.5
+    return n
+
+
+def test_fig1_reproduces_only_for_attenuated_holes_rising_in_the_lab() -> None:
+    assert fig1_verdict(_numbers(4.0, 10.4, -2.0)) == "reproduced"
+    assert fig1_verdict(_numbers(4.0, 10.4, 0.0)) == "upwards, but not attenuated"
+    assert fig1_verdict(_numbers(-3.4, 3.0, -2.0)).startswith("not reproduced in the lab")
+    assert fig1_verdict(_numbers(-6.4, 0.0, -2.0)) == "not reproduced"
+    one_seed = _numbers(4.0, 10.4, -2.0) | {"lab_speed_sem": None}
+    assert fig1_verdict(one_seed) == "not decidable"
+
+
+def test_fig2_reproduces_for_holes_moving_down_in_the_lab() -> None:
+    assert fig2_verdict(_numbers(-3.4, 3.0, 0.0)) == "reproduced"
+    assert fig2_verdict(_numbers(0.5, 6.9, 0.0)) == "not reproduced"
+
+
+def test_one_row_per_figure_quoting_the_paper() -> None:
+    rows: list[tuple[Any, ...]] = []
+    theta = {"10": _numbers(-3.0, 1.0, 0.0), "30": _numbers(-2.0, 2.0, 0.0)}
+    numbers = {"waves": {"fig1": _numbers(-3.4, 3.0, -2.0), "fig2": _numbers(-8.0, 1.0, 0.0)}}
+    numbers["waves"]["theta"] = theta
+    waves_claim(numbers, lambda *row: rows.append(row))
+    assert [r[0] for r in rows] == [
+        f'Fig. 1 (θ = 30°): "{FIG1_QUOTE}"',
+        f'Fig. 2 (θ = 10°): "{FIG2_QUOTE}"',
+    ]
+    measured = rows[0][1]
+    assert "4 seeds, 28 s" in measured and "40 holes" in measured and "-3.4 ± 0.5" in measured
+    assert "10°: -3 ± 0.5" in measured  # the angle dependence
+    assert rows[1][2] == "reproduced" and rows[0][3] == ["fig1", "waves"]
+
+
+def test_the_bulk_ends_below_the_first_box_that_empties() -> None:
+    """Boxes 0-3 stay full; box 4 empties in the last quarter (the fill's surface passing),
+    and box 5 is sparse throughout: the bulk is the lowest four."""
+    axis = np.full((100, 6), 2.0)
+    axis[75:, 4] = 0.5
+    axis[:, 5] = 0.2
+    assert bulk_rows(axis) == 4
+    assert bulk_rows(np.full((100, 3), 2.0)) == 3
