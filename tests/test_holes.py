@@ -191,3 +191,17 @@ def test_the_axis_flow_finds_denser_boxes_slower() -> None:
     got = axis_flow(frames, grid)
     assert got.speed[0] == pytest.approx(-32.0 / 6.0)
     assert got.kinematic[0] == pytest.approx(-2.0)
+
+
+def test_no_hole_where_the_bulk_has_not_arrived() -> None:
+    """For its first 20 s the upper half of the column holds only particles falling at
+    28 d0/s, a tenth of the bulk's density and fluctuating by 60 % of it (the initial
+    fall): those windows make no hole (without the rule they make 14 at -28 d0/s), and the
+    bulk gives its usual few noise regions at most."""
+    t, rho = field(-6.4)
+    _, falling = field(-28.0, noise=1.2, seed=7)
+    early = t < 20.0
+    rho[early, ROWS // 2 :] = np.clip(0.15 * falling[early, ROWS // 2 :], 0.0, None)
+    s = summarise(detect_holes(t, HEIGHTS, rho, np.full(ROWS, -6.4)))
+    assert s.count <= 3
+    assert s.lab_speed_median == pytest.approx(-6.4, abs=0.2)

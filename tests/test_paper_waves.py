@@ -70,10 +70,10 @@ def test_one_row_per_figure_quoting_the_paper() -> None:
 
 
 def test_the_bulk_ends_below_the_first_box_that_empties() -> None:
-    """Boxes 0-3 stay full; box 4 empties in the last quarter (the fill's surface passing),
-    and box 5 is sparse throughout: the bulk is the lowest four."""
-    axis = np.full((100, 6), 2.0)
+    """Boxes 0-4 are full for most of the window (box 4 empties in its last quarter, the
+    fill's surface passing), box 5 is empty for most of it: the bulk is the lowest five."""
+    axis = np.full((100, 7), 2.0)
     axis[75:, 4] = 0.5
-    axis[:, 5] = 0.2
-    assert bulk_rows(axis) == 4
+    axis[40:, 5] = 0.2
+    assert bulk_rows(axis) == 5
     assert bulk_rows(np.full((100, 3), 2.0)) == 3

@@ -2,9 +2,9 @@
 the steady window, the material's speed at each height from the recorded frames, the
 kinematic-wave speed of the flux-density relation, and the correlation lag between boxes.
 
-Only the bulk counts: the lowest boxes whose mean density in each quarter of the window is at
-least ``BULK`` of the column's median; higher up the fill's surface passes within the window
-and particles fall freely through sparse boxes."""
+Only the bulk counts: the lowest boxes whose median density over the window is at least
+``BULK`` of the column's median; higher up the fill's surface has passed for most of the
+window, and particles fall freely through sparse boxes."""
 
 from __future__ import annotations
 
@@ -25,10 +25,9 @@ BULK = 0.75
 
 def bulk_rows(axis: np.ndarray) -> int:
     """How many of the lowest boxes of ``axis`` (windows x boxes) hold the bulk: all up to
-    the first whose mean over a quarter of the windows falls below ``BULK`` of the median
-    of the boxes' means."""
-    quarters = np.array([part.mean(axis=0) for part in np.array_split(axis, 4)])
-    low = quarters.min(axis=0) < BULK * np.median(axis.mean(axis=0))
+    the first whose median over the windows falls below ``BULK`` of the boxes' median."""
+    medians = np.median(axis, axis=0)
+    low = medians < BULK * np.median(medians)
     return int(np.argmax(low)) if low.any() else axis.shape[1]
 
 

@@ -4,14 +4,15 @@ lifetime and how its depth changes with height.
 
 The density (windows x heights) is smoothed in time (``smooth_s``) and taken as a relative
 dip, 1 - rho / baseline, against a moving median per height (``baseline_s`` long), so that
-a trend or a step (the fill's surface passing, the end of the initial fall) is no hole. A
-window of a row belongs to a hole where the dip reaches ``edge``; touching such windows (in
-time, height or diagonally) form one region, and a region is a hole where its core, the
-windows whose dip reaches ``core``, spans ``min_rows`` heights. Its time at each height is
-the mean time of its core there, weighted by the dip beyond ``core``; a straight line of
-time against height gives its speed. The thresholds are fractions of the local density, the
-same whatever the noise: particle-scale noise carried by the flow makes regions too, and
-those move with the material (a relative speed near zero).
+a trend or a step (the fill's surface passing, the end of the initial fall) is no hole, and
+windows whose baseline is below ``sparse`` of the row's median hold none. A window of a row
+belongs to a hole where the dip reaches ``edge``; touching such windows (in time, height or
+diagonally) form one region, and a region is a hole where its core, the windows whose dip
+reaches ``core``, spans ``min_rows`` heights. Its time at each height is the mean time of
+its core there, weighted by the dip beyond ``core``; a straight line of time against height
+gives its speed. The thresholds are fractions of the local density, the same whatever the
+noise: particle-scale noise carried by the flow makes regions too, and those move with the
+material (a relative speed near zero).
 """
 
 from __future__ import annotations
@@ -44,17 +45,20 @@ class Holes:
         return len(self.lab_speed)
 
 
-def deficit(t: np.ndarray, axis: np.ndarray, baseline_s: float, smooth_s: float) -> np.ndarray:
+def deficit(
+    t: np.ndarray, axis: np.ndarray, baseline_s: float, smooth_s: float, sparse: float
+) -> np.ndarray:
     """The relative dip 1 - rho / baseline of ``axis`` (windows, heights) smoothed in time
     by a Gaussian of ``smooth_s``, against each row's moving median over ``baseline_s`` (a
     median follows a step, such as the end of the initial fall, where a mean would make a
-    dip of it); 0 where the baseline is empty."""
+    dip of it); 0 where the baseline is below ``sparse`` of the row's median density (no
+    bulk there yet, or no longer: the initial fall, the fill's surface)."""
     step = float(np.median(np.diff(t)))
     x = ndimage.gaussian_filter1d(np.asarray(axis, float), smooth_s / step, axis=0, mode="nearest")
     size = max(1, int(round(baseline_s / step)))
     base = ndimage.median_filter(x, size=(size, 1), mode="nearest")
-    empty = base <= 0
-    return np.where(empty, 0.0, 1.0 - x / np.where(empty, 1.0, base))
+    bulk = base > sparse * np.median(x, axis=0)
+    return np.where(bulk, 1.0 - x / np.where(bulk, base, 1.0), 0.0)
 
 
 def detect_holes(
@@ -68,13 +72,14 @@ def detect_holes(
     min_rows: int = 3,
     baseline_s: float = 2.0,
     smooth_s: float = 0.1,
+    sparse: float = 0.5,
 ) -> Holes:
     """The holes of ``axis`` (windows x heights, lowest row first) sampled at times ``t``
     and ``heights``, with ``material`` the material's speed at each height (d0/s, < 0
     down; NaN where unknown: a hole's relative speed averages the known ones)."""
     t = np.asarray(t, float)
     h = np.asarray(heights, float)
-    dip = deficit(t, axis, baseline_s, smooth_s)
+    dip = deficit(t, axis, baseline_s, smooth_s, sparse)
     labels, n = ndimage.label(dip >= edge, structure=np.ones((3, 3), int))
     n_rows = len(h)
     rows = np.broadcast_to(np.arange(n_rows), labels.shape)
