@@ -89,8 +89,14 @@ def test_holes_moving_up_in_the_material_while_the_material_carries_them_down() 
     come within 0.5 d0/s (15 %; noise joined to a hole pulls it towards the material's
     speed) and at least 80 % of the holes move up against the material, none in the lab."""
     t, rho = field(-6.4, hole_speed=-3.4)
-    s = summarise(detect_holes(t, HEIGHTS, rho, np.full(ROWS, -6.4)))
+    holes = detect_holes(t, HEIGHTS, rho, np.full(ROWS, -6.4))
+    s = summarise(holes)
     assert s.count >= 10  # 14 holes were made; advected noise may add a few
+    # each made hole runs from 13.2 d0 down to 3 d0: its line lies there, within a box
+    made = np.abs(holes.lab_speed + 3.4) < 1.0
+    assert made.sum() >= 10
+    np.testing.assert_allclose(holes.height[made], 8.1, atol=BOX)
+    assert np.all(holes.bottom[made] >= 3.0 - BOX) and np.all(holes.top[made] <= 13.2 + BOX)
     assert s.lab_speed_median == pytest.approx(-3.4, abs=0.5)
     assert s.relative_speed_median == pytest.approx(3.0, abs=0.5)
     assert s.up_relative_share >= 0.8

@@ -77,7 +77,9 @@ def axis_waves(
         holes_lifetime=holes.lifetime,
         holes_attenuation=holes.attenuation,
         holes_rows=holes.rows,
-        holes_t0=holes.t0,
-        holes_h0=holes.h0,
+        holes_time=holes.time,
+        holes_height=holes.height,
+        holes_bottom=holes.bottom,
+        holes_top=holes.top,
     )
     return out, arrays

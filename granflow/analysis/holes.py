@@ -30,16 +30,19 @@ class Holes:
     upwards; the relative one against the material's speed over the hole's heights, their
     harmonic mean),
     ``lifetime`` (s, first to last window), ``attenuation`` (change of the relative depth
-    per d0 of height, < 0: shallower higher up), ``rows`` (heights spanned), ``t0`` and
-    ``h0`` (time and height of its lowest row)."""
+    per d0 of height, < 0: shallower higher up), ``rows`` (heights its core spans), and its
+    line: through (``time``, ``height``), the means over its core's heights, from
+    ``bottom`` to ``top``, the lowest and highest of them."""
 
     lab_speed: np.ndarray
     relative_speed: np.ndarray
     lifetime: np.ndarray
     attenuation: np.ndarray
     rows: np.ndarray
-    t0: np.ndarray
-    h0: np.ndarray
+    time: np.ndarray
+    height: np.ndarray
+    bottom: np.ndarray
+    top: np.ndarray
 
     def __len__(self) -> int:
         return len(self.lab_speed)
@@ -117,8 +120,10 @@ def detect_holes(
         n_known = np.bincount(hole, known.astype(float), n)
         v_mean = n_known / np.bincount(hole, np.where(known, slowness_v, 0.0), n)
     v_mean[n_known == 0] = np.nan
-    h_low = np.full(n, np.inf)
+    h_low, h_high = np.full(n, np.inf), np.full(n, -np.inf)
     np.minimum.at(h_low, hole, hh)
+    np.maximum.at(h_high, hole, hh)
+    t_mean = np.bincount(hole, tt, n) / safe
     keep = (count >= min_rows) & (s_hh > 0)
     slowness = s_ht[keep] / s_hh[keep]  # s per d0
     with np.errstate(divide="ignore"):
@@ -129,8 +134,10 @@ def detect_holes(
         lifetime=(t_last - t_first)[keep],
         attenuation=s_hd[keep] / s_hh[keep],
         rows=count[keep].astype(int),
-        t0=t_first[keep],
-        h0=h_low[keep],
+        time=t_mean[keep],
+        height=h_mean[keep],
+        bottom=h_low[keep],
+        top=h_high[keep],
     )
 
 

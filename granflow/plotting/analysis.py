@@ -25,6 +25,26 @@ class AnalysisLike(Protocol):
     arrays: dict[str, np.ndarray]
 
 
+def _hole_lines(ax: Any, a: dict[str, np.ndarray], span: np.ndarray) -> None:
+    """Each hole found (``granflow.analysis.holes``) in the time ``span`` as its line."""
+    if "holes_time" not in a:
+        return
+    limits = ax.get_xlim(), ax.get_ylim()
+    for t, h, lo, hi, u in zip(
+        a["holes_time"],
+        a["holes_height"],
+        a["holes_bottom"],
+        a["holes_top"],
+        a["holes_lab_speed"],
+        strict=True,
+    ):
+        if span[0] <= t <= span[1] and np.isfinite(u):
+            ends = np.array([lo, hi])
+            ax.plot(t + (ends - h) / u, ends, color="tab:red", lw=1.2)
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
+
+
 def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
     """Write the PNG figures of ``analysis`` into ``out_dir``; returns their paths."""
     a, r = analysis.arrays, analysis.results
@@ -84,10 +104,25 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
                 continue
             mesh = ax.pcolormesh(t[sel], height, axis[sel].T, cmap="gray", shading="nearest")
             fig.colorbar(mesh, ax=ax, label="particles per box")
+            if sel is zoom and np.any(zoom):
+                _hole_lines(ax, a, t[zoom][[0, -1]])
             ax.set_ylabel("height above outlet (d0)")
             ax.set_title(f"density along the axis (dark: low), {title}", fontsize=9)
         axes[1].set_xlabel("time (s)")
         save(fig, "space_time_density.png")
+    if "axis_speed" in a:
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        h = a["density_heights"]
+        ax.errorbar(h, a["axis_speed"], yerr=a["axis_speed_sem"], fmt=".-", label="material")
+        ax.errorbar(h, a["kinematic_speed"], yerr=a["kinematic_speed_sem"], fmt=".-", label="dq/dρ")
+        if r.get("holes_bulk_top") is not None:
+            ax.axvline(r["holes_bulk_top"], color="0.5", lw=0.7, ls=":", label="top of the bulk")
+        ax.axhline(0.0, color="0.5", lw=0.7)
+        ax.set_xlabel("height above outlet (d0)")
+        ax.set_ylabel("speed on the axis (d0/s, > 0 up)")
+        ax.set_title("the material's speed and the kinematic-wave speed", fontsize=9)
+        ax.legend(fontsize=7)
+        save(fig, "axis_speed.png")
         fig, ax = plt.subplots(figsize=(9, 2.8))
         ax.plot(t, a["density_probe"], lw=0.6)
         _mark_window(ax, r.get("steady_window_s"), "steady window")
