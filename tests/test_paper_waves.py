@@ -77,3 +77,11 @@ def test_the_bulk_ends_below_the_first_box_that_empties() -> None:
     axis[40:, 5] = 0.2
     assert bulk_rows(axis) == 5
     assert bulk_rows(np.full((100, 3), 2.0)) == 3
+
+
+def test_the_bulk_of_a_shallow_fill_is_its_few_full_boxes() -> None:
+    """A wide hopper fills the axis only 3 boxes high: the other 7 boxes are empty, and the
+    bulk is the 3 full ones (the median over boxes would be 0 and take them all)."""
+    axis = np.zeros((100, 10))
+    axis[:, :3] = 2.0
+    assert bulk_rows(axis) == 3
