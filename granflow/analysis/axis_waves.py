@@ -3,7 +3,7 @@ the steady window, the material's speed at each height from the recorded frames,
 kinematic-wave speed of the flux-density relation, and the correlation lag between boxes.
 
 Only the bulk counts: the lowest boxes whose median density over the window is at least
-``BULK`` of the column's median; higher up the fill's surface has passed for most of the
+``BULK`` of the densest box's; higher up the fill's surface has passed for most of the
 window, and particles fall freely through sparse boxes."""
 
 from __future__ import annotations
@@ -20,14 +20,14 @@ from .kinematic import axis_flow
 from .waves import wave_speed
 
 LAG_ROWS = 9  # the correlation lag is taken over the lowest boxes, where the flow is steady
-BULK = 0.75
+BULK = 0.5
 
 
 def bulk_rows(axis: np.ndarray) -> int:
     """How many of the lowest boxes of ``axis`` (windows x boxes) hold the bulk: all up to
-    the first whose median over the windows falls below ``BULK`` of the boxes' median."""
+    the first whose median over the windows falls below ``BULK`` of the largest median."""
     medians = np.median(axis, axis=0)
-    low = medians < BULK * np.median(medians)
+    low = medians < BULK * medians.max()
     return int(np.argmax(low)) if low.any() else axis.shape[1]
 
 
