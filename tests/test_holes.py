@@ -211,3 +211,12 @@ def test_no_hole_where_the_bulk_has_not_arrived() -> None:
     s = summarise(detect_holes(t, HEIGHTS, rho, np.full(ROWS, -6.4)))
     assert s.count <= 3
     assert s.lab_speed_median == pytest.approx(-6.4, abs=0.2)
+
+
+def test_the_package_names_the_detector_and_the_flow() -> None:
+    import granflow.analysis as analysis
+    from granflow.analysis import holes, kinematic
+
+    assert analysis.detect_holes is holes.detect_holes
+    assert analysis.axis_flow is kinematic.axis_flow
+    assert {"detect_holes", "summarise", "axis_flow", "kinematic_speed"} <= set(analysis.__all__)

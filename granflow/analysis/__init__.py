@@ -1,4 +1,5 @@
-"""Analysis of runs from plain arrays: local densities, spectra, and discharge.
+"""Analysis of runs from plain arrays: local densities, spectra, discharge and the holes of
+the density waves.
 
 Everything takes numpy arrays (positions per frame, event times), so the same functions serve a
 live run and a recorded one. Names load on first use: a run that only measures densities does
@@ -29,6 +30,8 @@ _WHERE = {
     ],
     "beverloo": ["BeverlooFit", "beverloo_law", "fit_beverloo", "fit_beverloo_free"],
     "discharge": ["RateFit", "cumulative_outflow", "discharge_rate"],
+    "holes": ["HoleSummary", "Holes", "deficit", "detect_holes", "summarise"],
+    "kinematic": ["AxisFlow", "axis_flow", "box_flux", "kinematic_speed"],
     "spectrum": [
         "Band",
         "SlopeFit",
