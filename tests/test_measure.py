@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -67,7 +66,7 @@ def test_report_from_a_live_record(tmp_path: Path) -> None:
     record = MemoryRecord(every=100)
     scene = granflow.load_scene(
         "small_hopper",
-        ["scene.steps=16000", "observers.density.top=20", "sources.refill.every=100"],
+        ["scene.steps=24000", "observers.density.top=20", "sources.refill.every=100"],
     )
     sim = granflow.Simulation(scene, observers=[record])
     sim.run()
@@ -111,7 +110,7 @@ def test_a_jam_that_never_clears_ends_the_steady_window_of_a_refilled_run() -> N
     assert events[-1]["type"] != "clog_ended"  # the outlet stays blocked to the end
     assert results["jammed_at_s"] == pytest.approx(last_discharge)
     assert results["flowing_at_end"] is False
-    assert results["steady_window_s"][1] == results["jammed_at_s"]
+    assert results["steady"]["searched_s"][1] == results["jammed_at_s"]  # no steady flow after
 
 
 def test_a_draining_hopper_is_flowing_until_it_empties() -> None:
@@ -151,25 +150,12 @@ def test_a_jam_ends_the_run_when_asked_and_the_summary_says_why(tmp_path: Path) 
     assert 1.0 <= sim.time - last_discharge <= 1.0 + 100 * sim.dt  # checked every 100 steps
 
 
-def test_a_refilled_run_is_steady_once_a_tenth_of_its_first_fill_has_left() -> None:
-    record = MemoryRecord(every=1000)
-    scene = granflow.load_scene("small_hopper", ["scene.steps=16000", "sources.refill.every=100"])
-    granflow.Simulation(scene, observers=[record]).run()
-    results = analyze(record).results
-    out = sorted(e["t"] for e in record.events() if e["type"] == "discharged" for _ in e["ids"])
-    fill = scene.table("particles")["count"]
-    assert len(out) > 0.1 * fill
-    assert results["steady_window_s"][0] == pytest.approx(out[math.ceil(0.1 * fill) - 1])
-    assert results["steady_window_s"][0] != results["discharge_window_s"][0]  # not 10 % of all
-    assert results["steady_window_s"][1] == math.inf  # to the end
-
-
 def test_the_averaging_cut_off_follows_the_probe_window() -> None:
     record = MemoryRecord(every=1000)
     scene = granflow.load_scene(
         "small_hopper",
         [
-            "scene.steps=16000",
+            "scene.steps=24000",
             "observers.density.top=20",
             "observers.density.n_avg=50",
             "sources.refill.every=100",

@@ -29,6 +29,7 @@ _WHERE = {
     ],
     "beverloo": ["BeverlooFit", "beverloo_law", "fit_beverloo", "fit_beverloo_free"],
     "discharge": ["RateFit", "cumulative_outflow", "discharge_rate"],
+    "steady": ["Steady", "mser_truncation", "steady_window"],
     "spectrum": [
         "Band",
         "SlopeFit",

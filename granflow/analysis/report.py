@@ -34,6 +34,7 @@ from .spectrum import (
     shot_noise_spectrum,
 )
 from .stagnant import stagnant_ids
+from .steady import steady_window
 from .waves import wave_speed, wave_split
 
 
@@ -195,24 +196,21 @@ def analyze(record: Record) -> Analysis:
     result.arrays["outflow_t"] = times_a
     result.arrays["outflow_n"] = np.cumsum(counts_a) if len(counts_a) else counts_a
     r["particles_discharged"] = int(counts_a.sum()) if len(counts_a) else 0
+    refilled = any(e["type"] == "inserted" for e in events)
+    fill = int(scene.get("particles", {}).get("count", 0))
+    state = steady_window(times_a, counts_a, fill=None if refilled else fill)
+    r["steady"] = state.to_dict()
+    r["steady_window_s"] = state.window  # every measure of the steady flow uses it
     r["discharge_rate"] = r["discharge_rate_err"] = None
-    if len(times_a) >= 10:
-        total = np.cumsum(counts_a)
-        lo = times_a[np.searchsorted(total, 0.1 * total[-1])]
-        hi = times_a[min(np.searchsorted(total, 0.7 * total[-1]), len(total) - 1)]
-        if hi > lo:
-            fit = discharge_rate(times_a, lo, hi, counts_a)
-            r.update(
-                discharge_rate=fit.rate,
-                discharge_rate_err=fit.stderr,
-                discharge_window_s=[fit.t_start, fit.t_end],
-            )
-            hopper = scene.get("hopper")
-            g = float(scene["scene"].get("gravity", 10.0))
-            C = None if hopper is None else coefficient(fit.rate, hopper["outlet"], RHO, g)
-            if C is not None:
-                r["beverloo_C"] = C
-                r["beverloo_assumed"] = {"k": K, "rho_per_d0_squared": RHO}
+    if state.t_start is not None and state.t_end is not None:
+        fit = discharge_rate(times_a, state.t_start, state.t_end, counts_a)
+        r.update(discharge_rate=fit.rate, discharge_rate_err=fit.stderr)
+        hopper = scene.get("hopper")
+        g = float(scene["scene"].get("gravity", 10.0))
+        C = None if hopper is None else coefficient(fit.rate, hopper["outlet"], RHO, g)
+        if C is not None:
+            r["beverloo_C"] = C
+            r["beverloo_assumed"] = {"k": K, "rho_per_d0_squared": RHO}
     r["clogs"] = sum(1 for e in events if e["type"] == "clog_started")
     r["particles_remaining"] = (
         int(stats[-1].values["particles"]) if stats else (len(frames[-1].ids) if frames else 0)
@@ -245,23 +243,9 @@ def analyze(record: Record) -> Analysis:
         density_arrays["density_heights"] = column.heights(density_arrays["density_axis"].shape[1])
     r.update(density_info)
     result.arrays.update(density_arrays)
-    # the steady flow: after the initial fall and fill (10 % discharged) and, in a hopper that
-    # empties, before it runs low (70 %). A refilled hopper is steady once 10 % of its first
-    # fill has left (not 10 % of all that leaves, which grows with the run) and stays so to
-    # the end or until a jam that never clears
-    refilled = any(e["type"] == "inserted" for e in events)
-    lo, hi = r.get("discharge_window_s", [0.0, math.inf])
-    if refilled:
-        fill = int(scene.get("particles", {}).get("count", 0))
-        total = np.cumsum(counts_a)
-        settled = np.searchsorted(total, 0.1 * fill) if fill and len(total) else None
-        if settled is not None and settled < len(total):
-            lo = float(times_a[settled])
-        hi = math.inf if flow.jammed_at_s is None else flow.jammed_at_s
-    steady_window = [lo, hi]
-    r["steady_window_s"] = steady_window
+    steady_window_s = state.window or [math.inf, -math.inf]  # none: nothing is steady
     t_density = density_arrays.get("density_t", np.empty(0))
-    steady = (t_density >= steady_window[0]) & (t_density <= steady_window[1])
+    steady = (t_density >= steady_window_s[0]) & (t_density <= steady_window_s[1])
     probe = density_arrays.get("density_probe", np.empty(0))
     if steady.any():
         r["density_probe_mean"] = float(np.mean(probe[steady]))
@@ -272,7 +256,7 @@ def analyze(record: Record) -> Analysis:
         v, lag = wave_speed(t_density[steady], heights, axis[steady][:, :9])
         r["wave_speed"] = v  # d0/s, > 0: density fluctuations travel upwards
         r["wave_lag_per_box_s"] = lag
-        r["axis_flow_speed"] = axis_speed = _axis_flow(frames, steady_window)  # < 0: down
+        r["axis_flow_speed"] = axis_speed = _axis_flow(frames, steady_window_s)  # < 0: down
         if math.isfinite(axis_speed) and axis_speed != 0:
             # waves at the material's speed alias in k above |v| / (2 box): fit below that
             f_max = abs(axis_speed) / (2 * column.box)
@@ -285,7 +269,7 @@ def analyze(record: Record) -> Analysis:
                 wave_down_speed=split.down_speed,
                 wave_split_f_max_hz=f_max,
             )
-    steady_frames = [f for f in frames if steady_window[0] <= f.t <= steady_window[1]]
+    steady_frames = [f for f in frames if steady_window_s[0] <= f.t <= steady_window_s[1]]
     speeds = _probe_speeds(steady_frames, column)
     speed = float(speeds.mean()) if speeds.size else float("nan")
     r["probe_speed"] = speed
@@ -307,6 +291,8 @@ def analyze(record: Record) -> Analysis:
             spectrum_slope_err=None,
             spectrum_note="no slope from recorded frames: run with the density observer",
         )
+    if state.reason is not None:
+        spec_info["spectrum_note"] = f"no steady state: {state.reason}"
     r.update(spec_info)
     result.arrays.update(spec_arrays)
     if frames:

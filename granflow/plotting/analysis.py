@@ -143,7 +143,7 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=(5.5, 3.5))
         ax.step(a["outflow_t"], a["outflow_n"], where="post")
         if r.get("discharge_rate"):
-            _mark_window(ax, r.get("discharge_window_s"), "fitted window")
+            _mark_window(ax, r.get("steady_window_s"), "steady window")
             ax.set_title(f"steady rate {r['discharge_rate']:.1f} ± {r['discharge_rate_err']:.1f}/s")
             ax.legend(fontsize=7)
         ax.set_xlabel("time (s)")
