@@ -16,6 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import curve_fit
 
+from .fits import error_scale
+
 RHO = 0.82 / (math.pi / 4)  # particles per d0^2 of a dense random packing
 K = 1.5  # the usual k of (D - k d), for the C of one run
 EXPONENT = 1.5
@@ -96,7 +98,7 @@ def _fit(
         return popt, pcov, None, 1.0
     dof = max(D.size - popt.size, 1)
     chi2 = float((((W - model(D, *popt)) / sigma) ** 2).sum() / dof)
-    scale = math.sqrt(max(chi2, 1.0))
+    scale = error_scale(chi2)
     return popt, pcov * scale**2, chi2, scale
 
 
@@ -111,9 +113,10 @@ def fit_beverloo(
     """Fit C and k of the 2D Beverloo law to (D, W) pairs, weighted by ``rate_err`` if given.
 
     Starts from the straight line W^(2/3) = (C rho sqrt g)^(2/3) (D - k d), then least
-    squares. A weighted fit's errors come from ``rate_err``, scaled by sqrt(chi2/dof) where
-    chi2/dof > 1: the law missing the rates by more than their errors widens the constants'
-    errors, never narrows them. On rates the law itself gives, the fit returns its constants:
+    squares. A weighted fit's errors come from ``rate_err``, scaled by ``fits.error_scale``
+    (sqrt(chi2/dof) where chi2/dof > 1): the law missing the rates by more than their errors
+    widens the constants' errors, never narrows them. On rates the law itself gives, the fit
+    returns its constants:
 
     >>> D = np.array([4.0, 6.0, 8.0, 10.0])
     >>> fit = fit_beverloo(D, beverloo_law(D, C=0.6, k=1.5))

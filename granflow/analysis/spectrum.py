@@ -24,6 +24,7 @@ from scipy.optimize import brentq
 from scipy.special import polygamma
 
 from .density import BOX, N_AVG, BoxGrid, DensitySeries, WindowMean
+from .fits import error_scale
 
 _PAIRS_PER_CHUNK = 1 << 21
 PAPER_SLOPE = (-2.7, 0.2)  # Ristow & Herrmann's Fig. 3: the probe spectrum's slope and error
@@ -149,9 +150,9 @@ def loglog_fit(
     """Least-squares slope of log10 power against log10 frequency on [f_lo, f_hi].
 
     With ``sigma`` (each bin's standard deviation of log10 power) the fit is weighted by
-    1 / sigma^2 and the standard error is the larger of the one the bins' errors give and
-    the one the residuals give; without it, from the residuals. Either is multiplied by
-    sqrt(inflation) for correlated bins.
+    1 / sigma^2 and the standard error is the one the bins' errors give, scaled by
+    ``fits.error_scale`` (sqrt(chi2/dof) where chi2/dof > 1); without it, from the
+    residuals. Either is multiplied by sqrt(inflation) for correlated bins.
     """
     f = np.asarray(freq, float)
     p = np.asarray(power, float)
@@ -166,8 +167,8 @@ def loglog_fit(
     slope = np.sum(w * (x - xm) * (y - ym)) / sxx
     intercept = ym - slope * xm
     resid = y - intercept - slope * x
-    from_residuals = np.sum(w * resid**2) / (n - 2) / sxx
-    variance = from_residuals if sigma is None else max(from_residuals, 1.0 / sxx)
+    chi2_per_dof = float(np.sum(w * resid**2) / (n - 2))
+    variance = chi2_per_dof / sxx if sigma is None else error_scale(chi2_per_dof) ** 2 / sxx
     stderr = np.sqrt(variance * inflation)
     return SlopeFit(float(slope), float(stderr), float(intercept), float(f_lo), float(f_hi), n)
 
