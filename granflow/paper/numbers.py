@@ -195,21 +195,11 @@ def waves_numbers(folder: Path) -> dict[str, Any]:
     return out
 
 
-def beverloo_numbers(folder: Path) -> dict[str, Any]:
-    """The Beverloo fits of the outlet study (exponent fixed at 3/2, and free)."""
-    from ..study.beverloo import write_fits
-
-    path = write_fits(folder, "beverloo")
-    if path is None:
-        return {"note": "no outlet grid with discharge rates"}
-    fit = json.loads(path.read_text("utf-8"))[0]
-    if not fit["outlet"]:
-        return {"note": "no run gave a discharge rate"}
-    fixed, free = fit.get("fixed", {}), fit.get("free", {})
-    seeds = sorted({r["seed"] for r in _study_rows(folder)})
+def _fit_numbers(fits: dict[str, Any]) -> dict[str, Any]:
+    """One Beverloo fit pair's numbers: the fixed fit's constants, the free fit's exponent,
+    each fit's chi2/dof, errors scaled as ``analysis.fits.error_scale`` says."""
+    fixed, free = fits.get("fixed", {}), fits.get("free", {})
     return {
-        "seeds": seeds,
-        "outlets": fit["outlet"],
         "C": fixed.get("C"),
         "C_err": fixed.get("C_err"),
         "k": fixed.get("k"),
@@ -217,6 +207,29 @@ def beverloo_numbers(folder: Path) -> dict[str, Any]:
         "chi2_per_dof": fixed.get("chi2_per_dof"),
         "exponent_free": free.get("beta"),
         "exponent_free_err": free.get("beta_err"),
+        "exponent_free_chi2_per_dof": free.get("chi2_per_dof"),
+    }
+
+
+def beverloo_numbers(folder: Path) -> dict[str, Any]:
+    """The Beverloo fits of the outlet study (exponent fixed at 3/2, and free), and both
+    without the smallest outlet."""
+    from ..study.beverloo import write_fits
+
+    path = write_fits(folder, "beverloo")
+    if path is None:
+        return {"note": "no outlet grid with discharge rates"}
+    fit = json.loads(path.read_text("utf-8"))[0]
+    if not fit["outlet"]:
+        return {"note": "no run gave a steady discharge rate"}
+    seeds = sorted({r["seed"] for r in _study_rows(folder)})
+    rest = fit.get("without_smallest", {})
+    return {
+        "seeds": seeds,
+        "outlets": fit["outlet"],
+        "rate_seeds": fit.get("rate_seeds"),
+        **_fit_numbers(fit),
+        "without_smallest": {"dropped_outlet": rest.get("dropped_outlet"), **_fit_numbers(rest)},
     }
 
 

@@ -1,7 +1,7 @@
 """A study's outlet grid fitted to the 2D Beverloo law (``granflow.analysis.beverloo``): per
-group of the other grid keys, the seed means of the discharge rate per outlet, the fit with
-the exponent fixed at 3/2 and with it free, and how well each fits given the seed errors
-(``beverloo.json``)."""
+group of the other grid keys, the seed means of the steady discharge rate per outlet, the fit
+with the exponent fixed at 3/2 and with it free, how well each fits given the seed errors,
+and both again without the smallest outlet (``beverloo.json``)."""
 
 from __future__ import annotations
 
@@ -28,9 +28,21 @@ def groups(rows: list[dict[str, Any]], others: list[str]) -> dict[str, list[dict
     return groups
 
 
+def _both_fits(D: np.ndarray, W: np.ndarray, sigma: np.ndarray | None, g: float) -> dict[str, Any]:
+    """The fits with the exponent fixed at 3/2 and free, each its numbers or why there is none."""
+    out: dict[str, Any] = {}
+    for name, fit in (("fixed", fit_beverloo), ("free", fit_beverloo_free)):
+        try:
+            out[name] = fit(D, W, sigma, rho=RHO, g=g).to_dict()
+        except (ValueError, RuntimeError) as exc:
+            out[name] = {"error": str(exc)}
+    return out
+
+
 def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> list[dict[str, Any]]:
-    """Per group of the other grid keys: the seed means of the rate per outlet and both
-    Beverloo fits (weighted by the seed standard errors), or the reason there is none."""
+    """Per group of the other grid keys: the seed means of the steady rate per outlet (runs
+    without a steady state give none) and both Beverloo fits, weighted by the seed standard
+    errors; again without the smallest outlet, the one nearest clogging; or why there is none."""
     fits = []
     for label, members in groups(rows, others).items():
         outlets = sorted({r[OUTLET] for r in members})
@@ -48,12 +60,13 @@ def beverloo_fits(rows: list[dict[str, Any]], others: list[str], g: float) -> li
             "outlet": D.tolist(),
             "rate_mean": W.tolist(),
             "rate_sem": sems,
+            "rate_seeds": [s.n for _, s in kept],
         }
-        for name, fit in (("fixed", fit_beverloo), ("free", fit_beverloo_free)):
-            try:
-                entry[name] = fit(D, W, sigma, rho=RHO, g=g).to_dict()
-            except (ValueError, RuntimeError) as exc:
-                entry[name] = {"error": str(exc)}
+        entry.update(_both_fits(D, W, sigma, g))
+        if D.size:
+            entry["without_smallest"] = {"dropped_outlet": float(D[0])} | _both_fits(
+                D[1:], W[1:], None if sigma is None else sigma[1:], g
+            )
         fits.append(entry)
     return fits
 
