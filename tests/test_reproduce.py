@@ -127,7 +127,7 @@ def test_fig1_numbers_over_seeds() -> None:
 def test_the_rotation_row_pairs_the_seeds_and_agrees_within_two_combined_errors() -> None:
     """The rotation claim: each variant's rate over its seeds, the difference paired over
     the seeds both measured, and "reproduced" only when the two rates agree within two
-    combined seed errors."""
+    combined seed errors (the table's one rule)."""
     from granflow.paper import Reproduction, claims
     from granflow.paper.numbers import claim_numbers
 
@@ -153,10 +153,16 @@ def test_the_rotation_row_pairs_the_seeds_and_agrees_within_two_combined_errors(
     assert n["rate_difference"] == pytest.approx(32.0)
     assert n["rate_difference_sem"] == pytest.approx(2.0 / math.sqrt(3))
     assert n["on"]["discharge_rate"] == pytest.approx(82.0) and n["on"]["runs"] == 4
-    assert verdict == "not reproduced for the discharge rate"
-    assert row([48.0, 50.0, 52.0], [49.0, 51.0, 53.0])[1] == "reproduced"  # 1 < 2 x 1.63
-    assert row([48.0, 50.0, 52.0], [54.0, 56.0, 58.0])[1] == "not reproduced for the discharge rate"
-    assert row([48.0], [80.0])[1] == "not decidable"  # one seed: no seed error
+    assert verdict == (
+        "not reproduced: discharge rate with rotation: 82 ± 1.2 against 49 ± 1.3: differs "
+        "(19.1 σ); left at 100,000 steps with rotation: not decidable"
+    )
+    same = row([48.0, 50.0, 52.0], [49.0, 51.0, 53.0])[1]  # 1 < 2 x 1.63
+    assert same.startswith("reproduced: discharge rate with rotation: ")
+    assert same.split(": ")[3] == "agrees (0.6 σ); left at 100,000 steps with rotation"
+    apart = row([48.0, 50.0, 52.0], [54.0, 56.0, 58.0])[1]
+    assert apart.startswith("not reproduced: ") and "differs (3.7 σ)" in apart
+    assert row([48.0], [80.0])[1].startswith("not decidable: ")  # one seed: no seed error
 
 
 def test_spectrum_numbers_leave_out_jammed_runs_and_combine_the_errors() -> None:

@@ -1,7 +1,7 @@
 """The paper's claims, each checked against an ensemble of runs: a table with a verdict per
 claim (``results.md``), the numbers (``results.json``: every run's, and the ensemble numbers
-under ``claims``) and the comparison figures. A verdict compares within two combined
-standard errors (``numbers.AGREE_SIGMAS``).
+under ``claims``) and the comparison figures. Every verdict is ``verdict.verdict`` of parts
+judged by ``verdict.judge``: the one rule from numbers to words.
 """
 
 from __future__ import annotations
@@ -11,12 +11,10 @@ from pathlib import Path
 from typing import Any
 
 from ..analysis.spectrum import PAPER_SLOPE
-from ..ensemble import Estimate, number, seed_list
+from ..ensemble import Estimate, seed_list
 from ..io import write_json
 from ..record.jsonable import jsonable
 from .numbers import (
-    AGREE_SIGMAS,
-    agree,
     claim_numbers,
     flowing,
     high_band,
@@ -27,22 +25,11 @@ from .numbers import (
 )
 from .rotation import rotation_claim
 from .runs import JAM_AFTER, Reproduction
+from .verdict import Part, judge, verdict
+from .verdict import fmt as _fmt
+from .verdict import pm as _pm
 
 PAPER_FIG4_REMAINING = 314  # Fig. 4: particles left at theta = 150 degrees
-
-
-def _verdict(ok: bool | None, yes: str = "reproduced", no: str = "not reproduced") -> str:
-    return "not decidable" if ok is None else (yes if ok else no)
-
-
-def _fmt(value: Any, digits: int = 3) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "n/a"
-    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
-
-
-def _pm(mean: Any, err: Any, digits: int = 3) -> str:
-    return _fmt(mean, digits) + ("" if err is None else f" ± {_fmt(err, 2)}")
 
 
 def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
@@ -78,7 +65,16 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             f"{_pm(n['left_at_140k'], n['left_at_140k_sem'])} at {n['steps']:,}; discharge rate "
             f"{_pm(n['discharge_rate'], n['discharge_rate_sem'])} /s (each fit ± "
             f"{_fmt(n['discharge_rate_fit_err'], 2)})",
-            _verdict(n["flowing_at_140k"] * 2 > n["runs"] if n["runs"] else None),
+            verdict(
+                [
+                    judge(
+                        "share of seeds still flowing",
+                        Estimate(n["flowing_share"], n["flowing_share_sem"], n["runs"]),
+                        (0.0, 0.0),
+                        "higher",
+                    )
+                ]
+            ),
             ["fig1"],
             "fig1_snapshots.png",
         )
@@ -96,27 +92,32 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             f"{seeds_text(r)}, {seconds(r):.0f} s: {left.text()} of the 400 poured remain "
             f"(the paper gives no fill; the scene's is chosen), {stagnant.text()} of them "
             "stagnant over the last 2 s",
-            _verdict(agree(left, (PAPER_FIG4_REMAINING, 0.0)), "consistent", "differs"),
+            verdict(
+                [
+                    judge("particles left", left, (PAPER_FIG4_REMAINING, 0.0)),
+                    judge("stagnant", stagnant, (0.0, 0.0), "higher"),
+                ]
+            ),
             ["fig4"],
             "fig4_stagnant.png",
         )
     dt_claim(done, add)
     if numbers.get("beverloo", {}).get("C") is not None:
         b = numbers["beverloo"]
-        exponent = agree(Estimate(b["exponent_free"], b["exponent_free_err"], 2), (1.5, 0.0))
-        verdict = _verdict(exponent, "exponent consistent with 3/2", "exponent differs from 3/2")
-        if number(b["chi2_per_dof"]) and b["chi2_per_dof"] > 3:
-            verdict += (
-                f"; the law misses the seed means by more than their errors (χ²/dof "
-                f"{b['chi2_per_dof']:.1f})"
-            )
+        rest = b.get("without_smallest", {})
+        verdict_text = verdict(beverloo_parts(b))
         add(
             "Outflow (beyond the paper): the 2D Beverloo law W = C ρ √g (D − k)^{3/2}",
-            f"outlets {b['outlets'][0]:g}–{b['outlets'][-1]:g} d0, {len(b['seeds'])} seeds "
-            f"each: C = {_pm(b['C'], b['C_err'])}, k = {_pm(b['k'], b['k_err'])} d0, "
-            f"χ²/dof = {_fmt(b['chi2_per_dof'])}; exponent free: "
-            f"{_pm(b['exponent_free'], b['exponent_free_err'])}",
-            verdict,
+            f"steady rates at outlets {b['outlets'][0]:g}–{b['outlets'][-1]:g} d0, "
+            f"{len(b['seeds'])} seeds each: C = {_pm(b['C'], b['C_err'])}, k = "
+            f"{_pm(b['k'], b['k_err'])} d0, χ²/dof = {_fmt(b['chi2_per_dof'])}; exponent free: "
+            f"{_pm(b['exponent_free'], b['exponent_free_err'])}; without D = "
+            f"{_fmt(rest.get('dropped_outlet'))}: C = {_pm(rest.get('C'), rest.get('C_err'))}, "
+            f"k = {_pm(rest.get('k'), rest.get('k_err'))} d0, χ²/dof = "
+            f"{_fmt(rest.get('chi2_per_dof'))}, exponent free "
+            f"{_pm(rest.get('exponent_free'), rest.get('exponent_free_err'))} (errors scaled "
+            "by √(χ²/dof) where it exceeds 1)",
+            verdict_text,
             ["beverloo"],
             "beverloo.png",
         )
@@ -132,7 +133,16 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             f"{JAM_AFTER:g} s, after "
             f"{', '.join(_fmt(x['analysis'].get('jammed_at_s')) + ' s' for x in stuck) or '-'})"
             + (f"; {more[0]} of {more[1]} runs of 60 s at dt = 1e-4 and 4e-4" if dts else ""),
-            "observed" if stuck else "not observed",
+            verdict(
+                [
+                    judge(
+                        "share of runs jammed",
+                        Estimate.of([x in stuck for x in r.ok]),
+                        (0.0, 0.0),
+                        "higher",
+                    )
+                ]
+            ),
             ["fig3"],
             "fig3_probe_density.png",
         )
@@ -171,22 +181,14 @@ def waves_claim(done: Reproduction, numbers: dict[str, Any], add: Any) -> None:
     fig1_up = (
         Estimate.of(runs["fig1"].values("analysis", "wave_up_fraction")) if "fig1" in runs else None
     )
-    mostly_up = fig1_up is not None and fig1_up.mean is not None and fig1_up.mean > 0.5
-    half = [
-        f"{t}°"
-        for t, w in waves.items()
-        if number(w.get("up_fraction")) and w["up_fraction"] >= 0.4
-    ]
-    verdict = (
-        "reproduced"
-        if mostly_up
-        else "not reproduced at θ = 30°: most power moves down with the flow"
-        + (f"; about half moves up at {', '.join(half)}" if half else "")
-    )
+    ups = [] if fig1_up is None else [judge("fig1", fig1_up, (0.5, 0.0), "higher")]
+    for theta, w in waves.items():
+        share = Estimate(w["up_fraction"], w["up_fraction_sem"], len(w["seeds"]))
+        ups.append(judge(f"{theta}°", share, (0.5, 0.0), "higher"))
     add(
         "Figs. 1, 2: low-density holes near the outlet travel upwards",
         "; ".join(parts),
-        verdict,
+        verdict(ups),
         ["fig1", "fig2", "waves"],
         "fig2_space_time_density.png",
     )
@@ -218,14 +220,15 @@ def spectrum_claim(n: dict[str, Any], add: Any) -> None:
         if n.get("all_bins_slope") is not None
         else ""
     )
-    ok = agree(Estimate(n["low_band_slope"], n["low_band_slope_err"], 2), PAPER_SLOPE)
+    slope = Estimate(n["low_band_slope"], n["low_band_slope_err"], len(n["measurable_seeds"]))
+    part = judge("low-band slope", slope, PAPER_SLOPE, missing="not measurable")
     add(
         f"Fig. 3: 1/f^α spectrum 6 d0 above the outlet with refill, slope {PAPER_SLOPE[0]} ± "
         f"{PAPER_SLOPE[1]}",
         f"{len(n['seeds'])} flowing seeds of {n['run_s']:.0f} s ({_fmt(n['duration_s'])} s of "
         f"steady series each; jammed: {seed_list(n['jammed_seeds']) or 'none'}): {low}; "
         f"{high}{whole}",
-        "not measurable" if n["low_band_slope"] is None else _verdict(ok, "consistent", "differs"),
+        verdict([part]),
         ["fig3"],
         "fig3_spectrum.png",
     )
@@ -233,72 +236,99 @@ def spectrum_claim(n: dict[str, Any], add: Any) -> None:
 
 def friction_claims(done: Reproduction, add: Any) -> None:
     """Claims 3 and 4: without static friction, or with smooth or frictionless walls, the
-    density is homogeneous (less relative variance) and the spectrum differs."""
+    density is more homogeneous (a lower probe variance/mean than fig3's) and, for the walls,
+    the spectrum differs (its high-band slope from fig3's)."""
     runs = done.ensembles
     if "fig3" not in runs:
         return
     base = runs["fig3"]
     base_var = relative_variance(base, flowing(base))
     base_high = high_band(base, "high_band_slope", flowing(base))
-    for labels, claim in (
+    for labels, claim, spectrum in (
         (
             ["fig3_no_friction"],
             "No static friction (μ = 0, γs ≪ γ): the outflow's density is homogeneous",
+            False,
         ),
         (
             ["fig3_smooth_walls", "fig3_frictionless_walls"],
             "Smooth walls, or no wall friction: no density waves, a different spectrum",
+            True,
         ),
     ):
         present = [x for x in labels if x in runs]
         if not present:
             continue
-        parts, lower = [], []
+        texts: list[str] = []
+        parts: list[Part] = []
         for label in present:
             r = runs[label]
             var = relative_variance(r, flowing(r))
             high = high_band(r, "high_band_slope", flowing(r))
-            parts.append(
+            texts.append(
                 f"{label} ({seeds_text(r, flowing(r))}, {seconds(r):.0f} s): probe variance/mean "
                 f"{var.text()}, high-band slope {high.text()}"
             )
-            if var.mean is not None and base_var.mean is not None and var.sem and base_var.sem:
-                lower.append(
-                    base_var.mean - var.mean > AGREE_SIGMAS * math.hypot(var.sem, base_var.sem)
-                )
-        parts.append(
+            parts.append(judge(f"{label} variance/mean", var, base_var, "lower"))
+            if spectrum:
+                parts.append(judge(f"{label} high-band slope", high, base_high, "different"))
+        texts.append(
             f"with friction (fig3, {seeds_text(base, flowing(base))}): {base_var.text()}, "
             f"high-band slope {base_high.text()}"
         )
-        verdict = _verdict(all(lower) if lower else None)
-        add(claim, "; ".join(parts), verdict, present + ["fig3"], "spectra_compare.png")
+        add(claim, "; ".join(texts), verdict(parts), present + ["fig3"], "spectra_compare.png")
 
 
 def dt_claim(done: Reproduction, add: Any) -> None:
-    """Claim 6: the spectrum does not change with dt below 5e-4 s."""
+    """Claim 6: the spectrum does not change with dt below 5e-4 s: at each other dt the
+    high-band slope and the probe's variance/mean are the same as at fig3's 2e-4 s."""
     runs = done.ensembles
     present = [x for x in ("fig3_dt1e-4", "fig3", "fig3_dt4e-4") if x in runs]
-    if len(present) < 2:
+    if len(present) < 2 or "fig3" not in present:
         return
-    parts, highs = [], []
+    texts, parts = [], []
+    base = runs["fig3"]
+    base_high = high_band(base, "high_band_slope", flowing(base))
+    base_var = relative_variance(base, flowing(base))
     for label in present:
         r = runs[label]
         high = high_band(r, "high_band_slope", flowing(r))
-        highs.append(high)
+        var = relative_variance(r, flowing(r))
         dt = r.ok[0]["summary"]["dt"] if r.ok else None
-        parts.append(
+        texts.append(
             f"dt = {_fmt(dt)} ({seeds_text(r, flowing(r))}, {seconds(r):.0f} s): high-band slope "
-            f"{high.text()}, variance/mean {relative_variance(r, flowing(r)).text()}"
+            f"{high.text()}, variance/mean {var.text()}"
         )
-    same = [agree(h, highs[0]) for h in highs[1:]]
-    verdict = _verdict(None if None in same else all(same), "consistent", "differs")
+        if label != "fig3":
+            parts.append(judge(f"dt = {_fmt(dt)} high-band slope", high, base_high))
+            parts.append(judge(f"dt = {_fmt(dt)} variance/mean", var, base_var))
     add(
         "The spectrum does not change for dt < 5·10⁻⁴ s (velocity Verlet here)",
-        "; ".join(parts),
-        verdict,
+        "; ".join(texts),
+        verdict(parts),
         present,
         "dt_spectra.png",
     )
+
+
+def beverloo_parts(b: dict[str, Any]) -> list[Part]:
+    """The Beverloo row's parts: the free exponent against 3/2 and the fixed fit's chi2/dof
+    against 1 (its error sqrt(2 / dof)), with every outlet and without the smallest."""
+    parts = []
+    for name, n in (("all outlets", b), ("without the smallest", b.get("without_smallest", {}))):
+        outlets = len(b["outlets"]) - (name != "all outlets")
+        dof = outlets - 2
+        chi2 = n.get("chi2_per_dof")
+        parts.append(
+            judge(
+                f"{name}, exponent",
+                Estimate(n.get("exponent_free"), n.get("exponent_free_err"), outlets),
+                (1.5, 0.0),
+            )
+        )
+        spread = math.sqrt(2.0 / dof) if dof > 0 and chi2 is not None else None
+        parts.append(judge(f"{name}, χ²/dof", Estimate(chi2, spread, outlets), (1.0, 0.0)))
+    return parts
 
 
 def write_report(done: Reproduction, out_dir: Path, quick: bool = False) -> list[Path]:

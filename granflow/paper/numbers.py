@@ -15,17 +15,7 @@ import numpy as np
 from ..ensemble import Estimate, number, seed_list
 from .runs import Reproduction, RunResult
 
-AGREE_SIGMAS = 2.0  # two numbers agree when they differ by less than this many errors
 HIGH_BAND_MIN_RATIO = 2.0  # a high-band slope needs a band of a factor 2 in frequency or more
-
-
-def agree(a: Estimate, b: Estimate | tuple[float, float]) -> bool | None:
-    """Whether two estimates differ by less than ``AGREE_SIGMAS`` combined errors (None when
-    either lacks an error)."""
-    mean_b, err_b = (b.mean, b.sem) if isinstance(b, Estimate) else b
-    if a.mean is None or a.sem is None or mean_b is None or err_b is None:
-        return None
-    return abs(a.mean - mean_b) < AGREE_SIGMAS * math.hypot(a.sem, err_b)
 
 
 def seeds_text(result: RunResult, runs: list[dict[str, Any]] | None = None) -> str:
@@ -81,6 +71,7 @@ def flowing(result: RunResult) -> list[dict[str, Any]]:
 def fig1_numbers(result: RunResult) -> dict[str, Any]:
     """Fig. 1: the discharge rate and the particles left over the ensemble."""
     rate = Estimate.of(result.values("analysis", "discharge_rate"))
+    flowing_share = Estimate.of([bool(v) for v in result.values("analysis", "flowing_at_end")])
     steps = max((r["summary"]["steps"] for r in result.ok), default=0)
     return {
         "seeds": [r["seed"] for r in result.ok],
@@ -96,6 +87,8 @@ def fig1_numbers(result: RunResult) -> dict[str, Any]:
         "left_at_140k": Estimate.of(result.values("summary", "particles_remaining")).mean,
         "left_at_140k_sem": Estimate.of(result.values("summary", "particles_remaining")).sem,
         "flowing_at_140k": sum(bool(v) for v in result.values("analysis", "flowing_at_end")),
+        "flowing_share": flowing_share.mean,
+        "flowing_share_sem": flowing_share.sem,
         "runs": len(result.ok),
     }
 
