@@ -217,12 +217,18 @@ def test_the_readme_table_is_written_from_results_json(
 
 
 def test_the_readme_results_table_is_the_one_in_results_json() -> None:
-    from granflow.paper.readme import block, rows_of, table_markdown
+    """README.md's Results table, row by row, against docs/results/results.json's."""
+    from granflow.paper.readme import block, rows_in, rows_of, table_markdown
 
     root = Path(__file__).resolve().parents[1]
     text = (root / "README.md").read_text()
+    readme = rows_in(text)
+    stored = rows_of(root / "docs/results/results.json")
+    assert [r["claim"] for r in readme] == [r["claim"] for r in stored]
+    for shown, row in zip(readme, stored, strict=True):
+        assert shown == {k: row[k] for k in ("claim", "measured", "verdict")}, row["claim"]
     start, end = block(text)
-    assert text[start:end].strip() == table_markdown(rows_of(root / "docs/results/results.json"))
+    assert text[start:end].strip() == table_markdown(stored)  # nothing else in the block
 
 
 def test_reproduce_runs_on_an_existing_cluster(tmp_path: Path) -> None:

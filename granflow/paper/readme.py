@@ -32,6 +32,15 @@ def rows_of(results: Path) -> list[dict[str, str]]:
     return list(content.get("table", []))
 
 
+def rows_in(text: str) -> list[dict[str, str]]:
+    """The claim rows of the table between the markers of ``text``, read back (claim, what
+    was measured, verdict): what ``table_markdown`` wrote."""
+    start, end = block(text)
+    lines = text[start:end].strip().splitlines()[2:]  # below the header and its rule
+    cells = [line.removeprefix("| ").removesuffix(" |").split(" | ") for line in lines]
+    return [dict(zip(("claim", "measured", "verdict"), row, strict=True)) for row in cells]
+
+
 def block(text: str, field: str = "--readme") -> tuple[int, int]:
     """Where the table between the markers starts and ends in ``text``."""
     start, end = text.find(BEGIN), text.find(END)
