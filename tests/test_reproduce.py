@@ -231,6 +231,55 @@ def test_the_readme_results_table_is_the_one_in_results_json() -> None:
     assert text[start:end].strip() == table_markdown(stored)  # nothing else in the block
 
 
+def _earlier(out: Path, mode: str) -> dict[str, Any]:
+    """A results.json as a reproduce of fig1 and the waves study would have left it."""
+    seeds = [
+        {
+            "seed": seed,
+            "summary": {"steps": 3000, "simulated_time": 0.6, "particles_remaining": left},
+            "analysis": {"discharge_rate": rate, "flowing_at_end": True},
+        }
+        for seed, rate, left in ((1, 48.0, 900), (2, 50.0, 880))
+    ]
+    waves = {"30": {"seeds": [1, 2], "duration_s": 0.6, "up_fraction": 0.3}}
+    waves["30"] |= {"up_fraction_sem": 0.01, "up_speed": None, "up_speed_sem": None}
+    content = {
+        "mode": mode,
+        "claims": {"fig1": {"stale": True}, "waves": waves},
+        "table": [],
+        "fig1": {"summary": seeds[0]["summary"], "analysis": seeds[0]["analysis"], "seeds": seeds},
+    }
+    out.mkdir(parents=True)
+    (out / "results.json").write_text(json.dumps(content))
+    return content
+
+
+def test_reproduce_only_updates_its_parts_and_keeps_the_other_finished_rows(
+    tmp_path: Path,
+) -> None:
+    out, runs = tmp_path / "results", tmp_path / "runs"
+    earlier = _earlier(out, "quick")
+    args = ["reproduce", "--quick", "--workers", "1", "--out", str(out), "--runs", str(runs)]
+    assert main([*args, "--only", "fig4"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["fig1"] == earlier["fig1"]  # kept as it was written
+    assert [s["seed"] for s in results["fig4"]["seeds"]] == [1, 2]  # the part that ran
+    assert results["claims"]["waves"] == earlier["claims"]["waves"]  # a study kept
+    assert results["claims"]["fig1"]["discharge_rate"] == pytest.approx(49.0)  # recomputed
+    claims = [r["claim"] for r in results["table"]]
+    assert any(c.startswith("Fig. 1:") for c in claims)
+    assert any(c.startswith("Fig. 4:") for c in claims)
+    assert any("travel upwards" in c for c in claims)
+    again = json.loads((out / "results.json").read_text())
+    assert main([*args, "--only", "fig4"]) == 0  # again: the same file
+    assert json.loads((out / "results.json").read_text()) == again
+    assert set(json.loads((out / "results.json").read_text())) == set(results)
+    other = tmp_path / "full"
+    _earlier(other, "full")  # a full reproduce's file is never merged into a quick one
+    assert main([*args[:-4], "--out", str(other), "--runs", str(runs), "--only", "fig4"]) == 0
+    assert "fig1" not in json.loads((other / "results.json").read_text())
+
+
 def test_reproduce_runs_on_an_existing_cluster(tmp_path: Path) -> None:
     from granflow.paper import run_all
     from granflow.study import local_client
