@@ -76,7 +76,7 @@ def handle(args: argparse.Namespace) -> int:
     done = run_all(
         runs_dir, quick=args.quick, only=args.only, workers=args.workers, scheduler=args.scheduler
     )
-    written = write_report(done, out, quick=args.quick)
+    written = write_report(done, out, quick=args.quick, keep=bool(args.only))
     if args.readme is not None:
         update_readme(args.readme, rows_of(out / "results.json"))
         written.append(args.readme)

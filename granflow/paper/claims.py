@@ -25,6 +25,7 @@ from .numbers import (
 )
 from .rotation import rotation_claim
 from .runs import JAM_AFTER, Reproduction
+from .stored import earlier_results, merged
 from .verdict import Part, judge, verdict
 from .verdict import fmt as _fmt
 from .verdict import pm as _pm
@@ -39,7 +40,7 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
     rows: list[dict[str, str]] = []
 
     def add(claim: str, measured: str, verdict: str, labels: list[str], figure: str) -> None:
-        present = [label for label in labels if label in runs or label in done.studies]
+        present = [x for x in labels if x in runs or x in done.studies or x in numbers]
         commands = [
             f"`{runs[x].ensemble.command()}`" if x in runs else f"`granflow sweep {x}`"
             for x in present
@@ -331,14 +332,22 @@ def beverloo_parts(b: dict[str, Any]) -> list[Part]:
     return parts
 
 
-def write_report(done: Reproduction, out_dir: Path, quick: bool = False) -> list[Path]:
+def write_report(
+    done: Reproduction, out_dir: Path, quick: bool = False, keep: bool = False
+) -> list[Path]:
     """``results.md``, ``results.json`` and the comparison figures in ``out_dir``; both
-    files say which mode (full or quick) produced them."""
+    files say which mode (full or quick) produced them. With ``keep`` (a reproduce of some
+    ensembles) the ensembles and studies of an earlier ``results.json`` of the same mode that
+    ``done`` did not run are kept, and every row is written again from them and ``done``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    numbers = claim_numbers(done)
-    rows = claims(done, numbers)
     mode = "quick" if quick else "full"
+    earlier = earlier_results(out_dir / "results.json", mode) if keep else None
+    ran, kept = done, {}
+    if earlier is not None:
+        done, kept = merged(done, earlier, out_dir)
+    numbers = kept | claim_numbers(done)
+    rows = claims(done, numbers)
     lines = [
         f"Mode: **{mode}**"
         + (" (3,000 steps a run, 2 seeds: checks the pipeline, not the physics)" if quick else ""),
@@ -354,6 +363,9 @@ def write_report(done: Reproduction, out_dir: Path, quick: bool = False) -> list
     table.write_text("\n".join(lines) + "\n", "utf-8")
     content: dict[str, Any] = {"mode": mode, "claims": numbers, "table": rows}
     for label, result in done.ensembles.items():
+        if label not in ran.ensembles and earlier is not None:
+            content[label] = earlier[label]  # as it was written
+            continue
         content[label] = {
             "summary": result.ok[0]["summary"] if result.ok else {},
             "analysis": result.results,
@@ -368,4 +380,4 @@ def write_report(done: Reproduction, out_dir: Path, quick: bool = False) -> list
         from ..plotting.paper import comparison_figures
     except ImportError:
         return written
-    return written + comparison_figures(done, out_dir, numbers)
+    return written + comparison_figures(ran, out_dir, numbers)
