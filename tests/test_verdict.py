@@ -89,7 +89,7 @@ def _ensemble(label: str, dt: float, ratios: list[float]) -> Any:
 
 def test_the_dt_row_calls_a_four_sigma_difference_one() -> None:
     from granflow.paper import Reproduction
-    from granflow.paper.claims import dt_claim
+    from granflow.paper.variants import dt_claim
 
     done = Reproduction(
         {

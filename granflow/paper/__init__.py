@@ -1,5 +1,6 @@
 """``granflow reproduce``: the paper's scenes run as seed ensembles on the sweep engine
-(``runs``) and each of its claims checked against them (``claims``).
+(``runs``), each of its claims checked against them (``claims``, ``variants``) by one rule
+(``verdict``), and written as a table, numbers and figures (``results``).
 
 Every claim is measured by running scenes (never assumed) and analysed from their records;
 the outcome is a table, the numbers and the figures. ``--quick`` runs every ensemble briefly
@@ -8,7 +9,8 @@ to check that the pipeline works (its numbers mean nothing).
 
 from __future__ import annotations
 
-from .claims import claims, write_report
+from .claims import claims
+from .results import write_report
 from .runs import ENSEMBLES, STUDIES, Ensemble, Reproduction, RunResult, labels, run_all
 
 __all__ = [

@@ -1,31 +1,20 @@
-"""The paper's claims, each checked against an ensemble of runs: a table with a verdict per
-claim (``results.md``), the numbers (``results.json``: every run's, and the ensemble numbers
-under ``claims``) and the comparison figures. Every verdict is ``verdict.verdict`` of parts
-judged by ``verdict.judge``: the one rule from numbers to words.
+"""The paper's claims, each checked against an ensemble of runs: one row per claim with
+what was measured and a verdict (``results.results`` writes them as ``results.md`` and
+``results.json``; the rows on fig3's variants are ``variants``'). Every verdict is
+``verdict.verdict`` of parts judged by ``verdict.judge``: the one rule from numbers to words.
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 from ..analysis.spectrum import PAPER_SLOPE
 from ..ensemble import Estimate, seed_list
-from ..io import write_json
-from ..record.jsonable import jsonable
-from .numbers import (
-    claim_numbers,
-    flowing,
-    high_band,
-    jammed,
-    relative_variance,
-    seconds,
-    seeds_text,
-)
+from .numbers import jammed, seconds, seeds_text
 from .rotation import rotation_claim
 from .runs import JAM_AFTER, Reproduction
-from .stored import earlier_results, merged
+from .variants import dt_claim, friction_claims
 from .verdict import Part, judge, verdict
 from .verdict import fmt as _fmt
 from .verdict import pm as _pm
@@ -235,83 +224,6 @@ def spectrum_claim(n: dict[str, Any], add: Any) -> None:
     )
 
 
-def friction_claims(done: Reproduction, add: Any) -> None:
-    """Claims 3 and 4: without static friction, or with smooth or frictionless walls, the
-    density is more homogeneous (a lower probe variance/mean than fig3's) and, for the walls,
-    the spectrum differs (its high-band slope from fig3's)."""
-    runs = done.ensembles
-    if "fig3" not in runs:
-        return
-    base = runs["fig3"]
-    base_var = relative_variance(base, flowing(base))
-    base_high = high_band(base, "high_band_slope", flowing(base))
-    for labels, claim, spectrum in (
-        (
-            ["fig3_no_friction"],
-            "No static friction (μ = 0, γs ≪ γ): the outflow's density is homogeneous",
-            False,
-        ),
-        (
-            ["fig3_smooth_walls", "fig3_frictionless_walls"],
-            "Smooth walls, or no wall friction: no density waves, a different spectrum",
-            True,
-        ),
-    ):
-        present = [x for x in labels if x in runs]
-        if not present:
-            continue
-        texts: list[str] = []
-        parts: list[Part] = []
-        for label in present:
-            r = runs[label]
-            var = relative_variance(r, flowing(r))
-            high = high_band(r, "high_band_slope", flowing(r))
-            texts.append(
-                f"{label} ({seeds_text(r, flowing(r))}, {seconds(r):.0f} s): probe variance/mean "
-                f"{var.text()}, high-band slope {high.text()}"
-            )
-            parts.append(judge(f"{label} variance/mean", var, base_var, "lower"))
-            if spectrum:
-                parts.append(judge(f"{label} high-band slope", high, base_high, "different"))
-        texts.append(
-            f"with friction (fig3, {seeds_text(base, flowing(base))}): {base_var.text()}, "
-            f"high-band slope {base_high.text()}"
-        )
-        add(claim, "; ".join(texts), verdict(parts), present + ["fig3"], "spectra_compare.png")
-
-
-def dt_claim(done: Reproduction, add: Any) -> None:
-    """Claim 6: the spectrum does not change with dt below 5e-4 s: at each other dt the
-    high-band slope and the probe's variance/mean are the same as at fig3's 2e-4 s."""
-    runs = done.ensembles
-    present = [x for x in ("fig3_dt1e-4", "fig3", "fig3_dt4e-4") if x in runs]
-    if len(present) < 2 or "fig3" not in present:
-        return
-    texts, parts = [], []
-    base = runs["fig3"]
-    base_high = high_band(base, "high_band_slope", flowing(base))
-    base_var = relative_variance(base, flowing(base))
-    for label in present:
-        r = runs[label]
-        high = high_band(r, "high_band_slope", flowing(r))
-        var = relative_variance(r, flowing(r))
-        dt = r.ok[0]["summary"]["dt"] if r.ok else None
-        texts.append(
-            f"dt = {_fmt(dt)} ({seeds_text(r, flowing(r))}, {seconds(r):.0f} s): high-band slope "
-            f"{high.text()}, variance/mean {var.text()}"
-        )
-        if label != "fig3":
-            parts.append(judge(f"dt = {_fmt(dt)} high-band slope", high, base_high))
-            parts.append(judge(f"dt = {_fmt(dt)} variance/mean", var, base_var))
-    add(
-        "The spectrum does not change for dt < 5·10⁻⁴ s (velocity Verlet here)",
-        "; ".join(texts),
-        verdict(parts),
-        present,
-        "dt_spectra.png",
-    )
-
-
 def beverloo_parts(b: dict[str, Any]) -> list[Part]:
     """The Beverloo row's parts: the free exponent against 3/2 and the fixed fit's chi2/dof
     against 1 (its error sqrt(2 / dof)), with every outlet and without the smallest."""
@@ -330,54 +242,3 @@ def beverloo_parts(b: dict[str, Any]) -> list[Part]:
         spread = math.sqrt(2.0 / dof) if dof > 0 and chi2 is not None else None
         parts.append(judge(f"{name}, χ²/dof", Estimate(chi2, spread, outlets), (1.0, 0.0)))
     return parts
-
-
-def write_report(
-    done: Reproduction, out_dir: Path, quick: bool = False, keep: bool = False
-) -> list[Path]:
-    """``results.md``, ``results.json`` and the comparison figures in ``out_dir``; both
-    files say which mode (full or quick) produced them. With ``keep`` (a reproduce of some
-    ensembles) the ensembles and studies of an earlier ``results.json`` of the same mode that
-    ``done`` did not run are kept, and every row is written again from them and ``done``."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    mode = "quick" if quick else "full"
-    earlier = earlier_results(out_dir / "results.json", mode) if keep else None
-    ran, kept = done, {}
-    if earlier is not None:
-        done, kept = merged(done, earlier, out_dir)
-    numbers = kept | claim_numbers(done)
-    rows = claims(done, numbers)
-    lines = [
-        f"Mode: **{mode}**"
-        + (" (3,000 steps a run, 2 seeds: checks the pipeline, not the physics)" if quick else ""),
-        "",
-        "| claim | granflow measured (mean ± seed standard error) | verdict | runs | figure |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    lines += [
-        f"| {r['claim']} | {r['measured']} | {r['verdict']} | {r['runs']} | ![]({r['figure']}) |"
-        for r in rows
-    ]
-    table = out_dir / "results.md"
-    table.write_text("\n".join(lines) + "\n", "utf-8")
-    content: dict[str, Any] = {"mode": mode, "claims": numbers, "table": rows}
-    for label, result in done.ensembles.items():
-        if label not in ran.ensembles and earlier is not None:
-            content[label] = earlier[label]  # as it was written
-            continue
-        content[label] = {
-            "summary": result.ok[0]["summary"] if result.ok else {},
-            "analysis": result.results,
-            "seeds": [
-                {"seed": r["seed"], "summary": r.get("summary"), "analysis": r.get("analysis")}
-                for r in result.runs
-            ],
-        }
-    write_json(out_dir / "results.json", jsonable(content))
-    written = [table, out_dir / "results.json"]
-    try:
-        from ..plotting.paper import comparison_figures
-    except ImportError:
-        return written
-    return written + comparison_figures(ran, out_dir, numbers)
