@@ -64,6 +64,8 @@ def test_a_part_without_an_error_is_not_decided() -> None:
     decided = judge("x", Estimate(1.0, 0.1, 4), (1.0, 0.0))
     assert verdict([one_seed, decided]).startswith("reproduced: ")
     assert verdict([]) == "not decidable"
+    exact = judge("left", Estimate(400.0, 0.0, 2), (314.0, 0.0))
+    assert exact.reproduced is False and exact.words.endswith("differs (∞ σ: both without scatter)")
 
 
 def _ensemble(label: str, dt: float, ratios: list[float]) -> Any:

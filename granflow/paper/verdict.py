@@ -101,7 +101,7 @@ def judge(
     if z is None:
         return Part(what, None, f"{numbers}: {missing}" if measured.mean is not None else missing)
     apart = abs(z) >= AGREE_SIGMAS
-    size = f"{abs(z):.1f} σ"
+    size = f"{abs(z):.1f} σ" if math.isfinite(z) else "∞ σ: both without scatter"
     if expected == "same" or (expected == "different"):
         ok = apart if expected == "different" else not apart
         return Part(what, ok, f"{numbers}: {'differs' if apart else 'agrees'} ({size})")
