@@ -271,8 +271,7 @@ def analyze(record: Record) -> Analysis:
             )
     steady_frames = [f for f in frames if steady_window_s[0] <= f.t <= steady_window_s[1]]
     speeds = _probe_speeds(steady_frames, column)
-    speed = float(speeds.mean()) if speeds.size else float("nan")
-    r["probe_speed"] = speed
+    r["probe_speed"] = float(speeds.mean()) if speeds.size else None  # none without a steady flow
     # the probe's own window (n_avg steps) sets the averaging cut-off; frames stand in for 100
     n_avg = (
         int(scene.get("observers", {}).get("density", {}).get("n_avg", 100)) if observed else 100
