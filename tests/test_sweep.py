@@ -179,7 +179,7 @@ def test_builtin_studies_are_listed_and_valid(capsys: pytest.CaptureFixture[str]
     waves = plan(load_spec("waves"))
     assert len(waves) == 16 and {t["scene"]["hopper"]["theta"] for t in waves} == {10, 30, 60, 90}
     bev = plan(load_spec("beverloo"))
-    assert len(bev) == 48 and {t["cells"]["hopper.outlet"] for t in bev} == set(range(5, 17))
+    assert len(bev) == 36 and {t["cells"]["hopper.outlet"] for t in bev} == set(range(5, 14))
     timed = {"scene": "fig1", "seconds": 10.0, "seeds": [1, 2], "grid": {"scene.dt": [5e-5, 1e-4]}}
     by_time = plan(load_spec({"sweep": timed}))  # seconds become steps at each dt
     assert {t["steps"] for t in by_time if t["cells"]["scene.dt"] == 1e-4} == {100000}
