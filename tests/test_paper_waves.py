@@ -11,18 +11,10 @@ from granflow.analysis.axis_waves import bulk_rows
 from granflow.paper.waves import (
     FIG1_QUOTE,
     FIG2_QUOTE,
-    direction,
     fig1_verdict,
     fig2_verdict,
     waves_claim,
 )
-
-
-def test_a_direction_needs_two_errors_and_an_error() -> None:
-    assert direction(3.0, 1.0) == "up"
-    assert direction(-3.0, 1.0) == "down"
-    assert direction(1.9, 1.0) == "neither"
-    assert direction(3.0, None) is None and direction(None, 1.0) is None
 
 
 def _numbers(lab: float, relative: float, attenuation: float) -> dict[str, Any]:
@@ -40,17 +32,23 @@ def _numbers(lab: float, relative: float, attenuation: float) -> dict[str, Any]:
 
 
 def test_fig1_reproduces_only_for_attenuated_holes_rising_in_the_lab() -> None:
-    assert fig1_verdict(_numbers(4.0, 10.4, -2.0)) == "reproduced"
-    assert fig1_verdict(_numbers(4.0, 10.4, 0.0)) == "upwards, but not attenuated"
-    assert fig1_verdict(_numbers(-3.4, 3.0, -2.0)).startswith("not reproduced in the lab")
-    assert fig1_verdict(_numbers(-6.4, 0.0, -2.0)) == "not reproduced"
+    assert fig1_verdict(_numbers(4.0, 10.4, -2.0)).startswith("reproduced: ")
+    assert fig1_verdict(_numbers(4.0, 10.4, 0.0)).startswith("partly reproduced: ")
+    rising_against_the_flow = fig1_verdict(_numbers(-3.4, 3.0, -2.0))
+    assert rising_against_the_flow.startswith("partly reproduced: ")
+    assert "speed in the lab (d0/s) upwards: -3.4 ± 0.5 against 0: below (6.8 σ)" in (
+        rising_against_the_flow
+    )
+    assert fig1_verdict(_numbers(-6.4, 0.0, 1.0)).startswith("not reproduced: ")
     one_seed = _numbers(4.0, 10.4, -2.0) | {"lab_speed_sem": None}
-    assert fig1_verdict(one_seed) == "not decidable"
+    assert "speed in the lab (d0/s) upwards: 4 against 0: one seed: no error" in fig1_verdict(
+        one_seed
+    )
 
 
 def test_fig2_reproduces_for_holes_moving_down_in_the_lab() -> None:
-    assert fig2_verdict(_numbers(-3.4, 3.0, 0.0)) == "reproduced"
-    assert fig2_verdict(_numbers(0.5, 6.9, 0.0)) == "not reproduced"
+    assert fig2_verdict(_numbers(-3.4, 3.0, 0.0)).startswith("reproduced: ")
+    assert fig2_verdict(_numbers(0.5, 6.9, 0.0)).startswith("not reproduced: ")
 
 
 def test_one_row_per_figure_quoting_the_paper() -> None:
@@ -66,7 +64,7 @@ def test_one_row_per_figure_quoting_the_paper() -> None:
     measured = rows[0][1]
     assert "4 seeds, 28 s" in measured and "40 holes" in measured and "-3.4 ± 0.5" in measured
     assert "10°: -3 ± 0.5" in measured  # the angle dependence
-    assert rows[1][2] == "reproduced" and rows[0][3] == ["fig1", "waves"]
+    assert rows[1][2].startswith("reproduced: ") and rows[0][3] == ["fig1", "waves"]
 
 
 def test_the_bulk_ends_below_the_first_box_that_empties() -> None:

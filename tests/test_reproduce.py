@@ -129,7 +129,7 @@ def test_fig1_numbers_over_seeds() -> None:
 def test_the_rotation_row_pairs_the_seeds_and_agrees_within_two_combined_errors() -> None:
     """The rotation claim: each variant's rate over its seeds, the difference paired over
     the seeds both measured, and "reproduced" only when the two rates agree within two
-    combined seed errors."""
+    combined seed errors (the table's one rule)."""
     from granflow.paper import Reproduction, claims
     from granflow.paper.numbers import claim_numbers
 
@@ -155,10 +155,16 @@ def test_the_rotation_row_pairs_the_seeds_and_agrees_within_two_combined_errors(
     assert n["rate_difference"] == pytest.approx(32.0)
     assert n["rate_difference_sem"] == pytest.approx(2.0 / math.sqrt(3))
     assert n["on"]["discharge_rate"] == pytest.approx(82.0) and n["on"]["runs"] == 4
-    assert verdict == "not reproduced for the discharge rate"
-    assert row([48.0, 50.0, 52.0], [49.0, 51.0, 53.0])[1] == "reproduced"  # 1 < 2 x 1.63
-    assert row([48.0, 50.0, 52.0], [54.0, 56.0, 58.0])[1] == "not reproduced for the discharge rate"
-    assert row([48.0], [80.0])[1] == "not decidable"  # one seed: no seed error
+    assert verdict == (
+        "not reproduced: discharge rate with rotation: 82 ± 1.2 against 49 ± 1.3: differs "
+        "(19.1 σ); left at 100,000 steps with rotation: not decidable"
+    )
+    same = row([48.0, 50.0, 52.0], [49.0, 51.0, 53.0])[1]  # 1 < 2 x 1.63
+    assert same.startswith("reproduced: discharge rate with rotation: ")
+    assert same.split(": ")[3] == "agrees (0.6 σ); left at 100,000 steps with rotation"
+    apart = row([48.0, 50.0, 52.0], [54.0, 56.0, 58.0])[1]
+    assert apart.startswith("not reproduced: ") and "differs (3.7 σ)" in apart
+    assert row([48.0], [80.0])[1].startswith("not decidable: ")  # one seed: no seed error
 
 
 def test_spectrum_numbers_leave_out_jammed_runs_and_combine_the_errors() -> None:
@@ -213,12 +219,67 @@ def test_the_readme_table_is_written_from_results_json(
 
 
 def test_the_readme_results_table_is_the_one_in_results_json() -> None:
-    from granflow.paper.readme import block, rows_of, table_markdown
+    """README.md's Results table, row by row, against docs/results/results.json's."""
+    from granflow.paper.readme import block, rows_in, rows_of, table_markdown
 
     root = Path(__file__).resolve().parents[1]
     text = (root / "README.md").read_text()
+    readme = rows_in(text)
+    stored = rows_of(root / "docs/results/results.json")
+    assert [r["claim"] for r in readme] == [r["claim"] for r in stored]
+    for shown, row in zip(readme, stored, strict=True):
+        assert shown == {k: row[k] for k in ("claim", "measured", "verdict")}, row["claim"]
     start, end = block(text)
-    assert text[start:end].strip() == table_markdown(rows_of(root / "docs/results/results.json"))
+    assert text[start:end].strip() == table_markdown(stored)  # nothing else in the block
+
+
+def _earlier(out: Path, mode: str) -> dict[str, Any]:
+    """A results.json as a reproduce of fig1 and the waves study would have left it."""
+    seeds = [
+        {
+            "seed": seed,
+            "summary": {"steps": 3000, "simulated_time": 0.6, "particles_remaining": left},
+            "analysis": {"discharge_rate": rate, "flowing_at_end": True},
+        }
+        for seed, rate, left in ((1, 48.0, 900), (2, 50.0, 880))
+    ]
+    waves = {"30": {"seeds": [1, 2], "duration_s": 0.6, "up_fraction": 0.3}}
+    waves["30"] |= {"up_fraction_sem": 0.01, "up_speed": None, "up_speed_sem": None}
+    content = {
+        "mode": mode,
+        "claims": {"fig1": {"stale": True}, "waves": waves},
+        "table": [],
+        "fig1": {"summary": seeds[0]["summary"], "analysis": seeds[0]["analysis"], "seeds": seeds},
+    }
+    out.mkdir(parents=True)
+    (out / "results.json").write_text(json.dumps(content))
+    return content
+
+
+def test_reproduce_only_updates_its_parts_and_keeps_the_other_finished_rows(
+    tmp_path: Path,
+) -> None:
+    out, runs = tmp_path / "results", tmp_path / "runs"
+    earlier = _earlier(out, "quick")
+    args = ["reproduce", "--quick", "--workers", "1", "--out", str(out), "--runs", str(runs)]
+    assert main([*args, "--only", "fig4"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["fig1"] == earlier["fig1"]  # kept as it was written
+    assert [s["seed"] for s in results["fig4"]["seeds"]] == [1, 2]  # the part that ran
+    assert results["claims"]["waves"] == earlier["claims"]["waves"]  # a study kept
+    assert results["claims"]["fig1"]["discharge_rate"] == pytest.approx(49.0)  # recomputed
+    claims = [r["claim"] for r in results["table"]]
+    assert any(c.startswith("Fig. 1:") for c in claims)
+    assert any(c.startswith("Fig. 4:") for c in claims)
+    assert any("travel upwards" in c for c in claims)
+    again = json.loads((out / "results.json").read_text())
+    assert main([*args, "--only", "fig4"]) == 0  # again: the same file
+    assert json.loads((out / "results.json").read_text()) == again
+    assert set(json.loads((out / "results.json").read_text())) == set(results)
+    other = tmp_path / "full"
+    _earlier(other, "full")  # a full reproduce's file is never merged into a quick one
+    assert main([*args[:-4], "--out", str(other), "--runs", str(runs), "--only", "fig4"]) == 0
+    assert "fig1" not in json.loads((other / "results.json").read_text())
 
 
 def test_reproduce_runs_on_an_existing_cluster(tmp_path: Path) -> None:

@@ -32,6 +32,7 @@ _WHERE = {
     "discharge": ["RateFit", "cumulative_outflow", "discharge_rate"],
     "holes": ["HoleSummary", "Holes", "deficit", "detect_holes", "summarise"],
     "kinematic": ["AxisFlow", "axis_flow", "box_flux", "kinematic_speed"],
+    "steady": ["Steady", "mser_truncation", "steady_window"],
     "spectrum": [
         "Band",
         "SlopeFit",

@@ -15,17 +15,7 @@ import numpy as np
 from ..ensemble import Estimate, number, seed_list
 from .runs import Reproduction, RunResult
 
-AGREE_SIGMAS = 2.0  # two numbers agree when they differ by less than this many errors
 HIGH_BAND_MIN_RATIO = 2.0  # a high-band slope needs a band of a factor 2 in frequency or more
-
-
-def agree(a: Estimate, b: Estimate | tuple[float, float]) -> bool | None:
-    """Whether two estimates differ by less than ``AGREE_SIGMAS`` combined errors (None when
-    either lacks an error)."""
-    mean_b, err_b = (b.mean, b.sem) if isinstance(b, Estimate) else b
-    if a.mean is None or a.sem is None or mean_b is None or err_b is None:
-        return None
-    return abs(a.mean - mean_b) < AGREE_SIGMAS * math.hypot(a.sem, err_b)
 
 
 def seeds_text(result: RunResult, runs: list[dict[str, Any]] | None = None) -> str:
@@ -81,6 +71,7 @@ def flowing(result: RunResult) -> list[dict[str, Any]]:
 def fig1_numbers(result: RunResult) -> dict[str, Any]:
     """Fig. 1: the discharge rate and the particles left over the ensemble."""
     rate = Estimate.of(result.values("analysis", "discharge_rate"))
+    flowing_share = Estimate.of([bool(v) for v in result.values("analysis", "flowing_at_end")])
     steps = max((r["summary"]["steps"] for r in result.ok), default=0)
     return {
         "seeds": [r["seed"] for r in result.ok],
@@ -96,6 +87,8 @@ def fig1_numbers(result: RunResult) -> dict[str, Any]:
         "left_at_140k": Estimate.of(result.values("summary", "particles_remaining")).mean,
         "left_at_140k_sem": Estimate.of(result.values("summary", "particles_remaining")).sem,
         "flowing_at_140k": sum(bool(v) for v in result.values("analysis", "flowing_at_end")),
+        "flowing_share": flowing_share.mean,
+        "flowing_share_sem": flowing_share.sem,
         "runs": len(result.ok),
     }
 
@@ -172,21 +165,11 @@ def _study_rows(folder: Path) -> list[dict[str, Any]]:
     return ok_rows(folder)[0]
 
 
-def beverloo_numbers(folder: Path) -> dict[str, Any]:
-    """The Beverloo fits of the outlet study (exponent fixed at 3/2, and free)."""
-    from ..study.beverloo import write_fits
-
-    path = write_fits(folder, "beverloo")
-    if path is None:
-        return {"note": "no outlet grid with discharge rates"}
-    fit = json.loads(path.read_text("utf-8"))[0]
-    if not fit["outlet"]:
-        return {"note": "no run gave a discharge rate"}
-    fixed, free = fit.get("fixed", {}), fit.get("free", {})
-    seeds = sorted({r["seed"] for r in _study_rows(folder)})
+def _fit_numbers(fits: dict[str, Any]) -> dict[str, Any]:
+    """One Beverloo fit pair's numbers: the fixed fit's constants, the free fit's exponent,
+    each fit's chi2/dof, errors scaled as ``analysis.fits.error_scale`` says."""
+    fixed, free = fits.get("fixed", {}), fits.get("free", {})
     return {
-        "seeds": seeds,
-        "outlets": fit["outlet"],
         "C": fixed.get("C"),
         "C_err": fixed.get("C_err"),
         "k": fixed.get("k"),
@@ -194,6 +177,29 @@ def beverloo_numbers(folder: Path) -> dict[str, Any]:
         "chi2_per_dof": fixed.get("chi2_per_dof"),
         "exponent_free": free.get("beta"),
         "exponent_free_err": free.get("beta_err"),
+        "exponent_free_chi2_per_dof": free.get("chi2_per_dof"),
+    }
+
+
+def beverloo_numbers(folder: Path) -> dict[str, Any]:
+    """The Beverloo fits of the outlet study (exponent fixed at 3/2, and free), and both
+    without the smallest outlet."""
+    from ..study.beverloo import write_fits
+
+    path = write_fits(folder, "beverloo")
+    if path is None:
+        return {"note": "no outlet grid with discharge rates"}
+    fit = json.loads(path.read_text("utf-8"))[0]
+    if not fit["outlet"]:
+        return {"note": "no run gave a steady discharge rate"}
+    seeds = sorted({r["seed"] for r in _study_rows(folder)})
+    rest = fit.get("without_smallest", {})
+    return {
+        "seeds": seeds,
+        "outlets": fit["outlet"],
+        "rate_seeds": fit.get("rate_seeds"),
+        **_fit_numbers(fit),
+        "without_smallest": {"dropped_outlet": rest.get("dropped_outlet"), **_fit_numbers(rest)},
     }
 
 

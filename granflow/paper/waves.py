@@ -1,8 +1,8 @@
 """The paper's statements on the density waves as claim rows, one per figure, from the holes
 ``granflow analyze`` tracks (``granflow.analysis.holes``): Fig. 1 (theta = 30 deg) and
 Fig. 2 (theta = 10 deg), and the same measures against the opening angle (the ``waves``
-study). A direction is decided by the table's rule: a mean over seeds more than
-``AGREE_SIGMAS`` seed standard errors from zero."""
+study). Each direction is a part judged by the table's rule (``granflow.paper.verdict``):
+a mean over seeds more than two seed standard errors from zero, the stated way."""
 
 from __future__ import annotations
 
@@ -11,8 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from ..ensemble import Estimate, number
-from .numbers import AGREE_SIGMAS, seconds
+from .numbers import seconds
 from .runs import Reproduction
+from .verdict import Expected, Part, judge, verdict
 
 FIG1_QUOTE = (
     "close to the outlet large holes appear which then propagate in an attenuated form upwards"
@@ -88,16 +89,6 @@ def waves_numbers(done: Reproduction) -> dict[str, Any]:
     return out
 
 
-def direction(mean: float | None, sem: float | None) -> str | None:
-    """ "up" or "down" where ``mean`` lies more than ``AGREE_SIGMAS`` errors from zero,
-    "neither" within them, None without an error (one seed)."""
-    if mean is None or sem is None:
-        return None
-    if abs(mean) <= AGREE_SIGMAS * sem:
-        return "neither"
-    return "up" if mean > 0 else "down"
-
-
 def _pm(n: dict[str, Any], name: str, digits: int = 2) -> str:
     return Estimate(n.get(name), n.get(f"{name}_sem"), 0).text(digits)
 
@@ -130,29 +121,27 @@ def _theta(waves: dict[str, Any]) -> str:
     )
 
 
+def _part(n: dict[str, Any], name: str, what: str, expected: Expected) -> Part:
+    """One measure of a figure's holes against zero, by the table's rule."""
+    measured = Estimate(n.get(name), n.get(f"{name}_sem"), len(n.get("seeds", [])))
+    return judge(what, measured, (0.0, 0.0), expected, missing="one seed: no error")
+
+
 def fig1_verdict(n: dict[str, Any]) -> str:
-    """Reproduced where the holes rise in the lab and grow shallower as they rise."""
-    lab = direction(n.get("lab_speed"), n.get("lab_speed_sem"))
-    relative = direction(n.get("relative_speed"), n.get("relative_speed_sem"))
-    fading = direction(n.get("attenuation"), n.get("attenuation_sem"))
-    if lab is None:
-        return "not decidable"
-    if lab == "up":
-        return "reproduced" if fading == "down" else "upwards, but not attenuated"
-    if relative == "up":
-        return (
-            "not reproduced in the lab: the holes rise against the material, which carries "
-            "them down"
-        )
-    return "not reproduced"
+    """Holes that rise (in the lab, and against the material, whose backflow the paper
+    names) and grow shallower as they rise: three parts, each by the table's rule."""
+    return verdict(
+        [
+            _part(n, "lab_speed", "speed in the lab (d0/s) upwards", "higher"),
+            _part(n, "relative_speed", "speed against the material upwards", "higher"),
+            _part(n, "attenuation", "depth against height falling", "lower"),
+        ]
+    )
 
 
 def fig2_verdict(n: dict[str, Any]) -> str:
-    """Reproduced where the holes move down in the lab."""
-    lab = direction(n.get("lab_speed"), n.get("lab_speed_sem"))
-    if lab is None:
-        return "not decidable"
-    return "reproduced" if lab == "down" else "not reproduced"
+    """Holes that move down in the lab, by the table's rule."""
+    return verdict([_part(n, "lab_speed", "speed in the lab (d0/s) downwards", "lower")])
 
 
 def waves_claim(numbers: dict[str, Any], add: Callable[..., None]) -> None:
@@ -162,7 +151,7 @@ def waves_claim(numbers: dict[str, Any], add: Callable[..., None]) -> None:
         ("fig1", f'Fig. 1 (θ = 30°): "{FIG1_QUOTE}"', fig1_verdict, "waves_theta.png"),
         ("fig2", f'Fig. 2 (θ = 10°): "{FIG2_QUOTE}"', fig2_verdict, "fig2_space_time_density.png"),
     )
-    for label, claim, verdict, figure in rows:
+    for label, claim, judged, figure in rows:
         if label in waves:
             n = waves[label]
-            add(claim, _measured(n, label) + _theta(waves), verdict(n), [label, "waves"], figure)
+            add(claim, _measured(n, label) + _theta(waves), judged(n), [label, "waves"], figure)

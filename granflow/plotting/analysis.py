@@ -94,17 +94,17 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
         t, axis = a["density_t"], a["density_axis"]
         height = a["density_heights"]
         start = (r.get("steady_window_s") or [t[0]])[0]
-        zoom = (t >= start + 1.0) & (t <= start + 5.0)  # four seconds of steady flow
+        zoom: np.ndarray = (t >= start + 1.0) & (t <= start + 5.0)  # four steady seconds
         fig, axes = plt.subplots(2, 1, figsize=(9, 5.6))
         for ax, sel, title in (
             (axes[0], slice(None), "whole run"),
             (axes[1], zoom, "four seconds of steady flow"),
         ):
-            if not np.any(np.ones(len(t), bool)[sel]):
+            if not len(t[sel]):
                 continue
             mesh = ax.pcolormesh(t[sel], height, axis[sel].T, cmap="gray", shading="nearest")
             fig.colorbar(mesh, ax=ax, label="particles per box")
-            if sel is zoom and np.any(zoom):
+            if sel is zoom and zoom.any():
                 _hole_lines(ax, a, t[zoom][[0, -1]])
             ax.set_ylabel("height above outlet (d0)")
             ax.set_title(f"density along the axis (dark: low), {title}", fontsize=9)
@@ -178,7 +178,7 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=(5.5, 3.5))
         ax.step(a["outflow_t"], a["outflow_n"], where="post")
         if r.get("discharge_rate"):
-            _mark_window(ax, r.get("discharge_window_s"), "fitted window")
+            _mark_window(ax, r.get("steady_window_s"), "steady window")
             ax.set_title(f"steady rate {r['discharge_rate']:.1f} ± {r['discharge_rate_err']:.1f}/s")
             ax.legend(fontsize=7)
         ax.set_xlabel("time (s)")
