@@ -243,8 +243,9 @@ def _earlier(out: Path, mode: str) -> dict[str, Any]:
         }
         for seed, rate, left in ((1, 48.0, 900), (2, 50.0, 880))
     ]
-    waves = {"30": {"seeds": [1, 2], "duration_s": 0.6, "up_fraction": 0.3}}
-    waves["30"] |= {"up_fraction_sem": 0.01, "up_speed": None, "up_speed_sem": None}
+    theta = {"30": {"seeds": [1, 2], "duration_s": 0.6, "lab_speed": -3.0}}
+    theta["30"] |= {"lab_speed_sem": 0.5, "relative_speed": 1.0, "relative_speed_sem": 0.5}
+    waves = {"theta": theta}
     content = {
         "mode": mode,
         "claims": {"fig1": {"stale": True}, "waves": waves},
@@ -266,12 +267,14 @@ def test_reproduce_only_updates_its_parts_and_keeps_the_other_finished_rows(
     results = json.loads((out / "results.json").read_text())
     assert results["fig1"] == earlier["fig1"]  # kept as it was written
     assert [s["seed"] for s in results["fig4"]["seeds"]] == [1, 2]  # the part that ran
-    assert results["claims"]["waves"] == earlier["claims"]["waves"]  # a study kept
+    # the waves study's angles kept; the figures' holes recomputed from the kept fig1 runs
+    assert results["claims"]["waves"]["theta"] == earlier["claims"]["waves"]["theta"]
+    assert "fig1" in results["claims"]["waves"]
     assert results["claims"]["fig1"]["discharge_rate"] == pytest.approx(49.0)  # recomputed
     claims = [r["claim"] for r in results["table"]]
     assert any(c.startswith("Fig. 1:") for c in claims)
     assert any(c.startswith("Fig. 4:") for c in claims)
-    assert any("travel upwards" in c for c in claims)
+    assert any(c.startswith("Fig. 1 (θ = 30°)") for c in claims)
     again = json.loads((out / "results.json").read_text())
     assert main([*args, "--only", "fig4"]) == 0  # again: the same file
     assert json.loads((out / "results.json").read_text()) == again

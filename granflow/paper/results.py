@@ -76,7 +76,7 @@ def write_report(
     ran, kept = done, dict[str, Any]()
     if earlier is not None:
         done, kept = merged(done, earlier, out_dir)
-    numbers = kept | claim_numbers(done)
+    numbers = _update(kept, claim_numbers(done))
     rows = claims(done, numbers)
     lines = [
         f"Mode: **{mode}**"
@@ -111,3 +111,15 @@ def write_report(
     except ImportError:
         return written
     return written + comparison_figures(ran, out_dir, numbers)
+
+
+def _update(kept: dict[str, Any], new: dict[str, Any]) -> dict[str, Any]:
+    """The claims' numbers: ``new`` where computed, ``kept`` for the rest, one level down
+    too (the waves' figures come from ensembles and their angles from a study: a reproduce
+    of the one keeps the other)."""
+    out = dict(kept)
+    for key, value in new.items():
+        earlier = kept.get(key)
+        both = isinstance(earlier, dict) and isinstance(value, dict)
+        out[key] = earlier | value if both else value
+    return out
