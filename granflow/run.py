@@ -108,6 +108,15 @@ class Run:
         self._emit(events.DISCHARGED, ids, reason=reason)
         return ids
 
+    def kick(self, index: np.ndarray, dv: complex | np.ndarray) -> None:
+        """Add ``dv`` to the velocity of particles ``index`` (into the state): work done on
+        them from outside, which the energy balance counts."""
+        self._refuse_observer("kick particles")
+        rows = np.asarray(index, np.intp)
+        self.checks.transfer(rows, -1.0)  # their energy before the kick leaves the balance
+        self.system.state.vel[rows] += dv
+        self.checks.transfer(rows, 1.0)  # and comes back with the kick's share
+
     def add_wall_segments(self, tag: str, a: ArrayLike, b: ArrayLike, friction: bool) -> None:
         """Add exact line walls under ``tag`` (a gate across an outlet)."""
         self._refuse_observer("change the walls")

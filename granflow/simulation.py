@@ -183,6 +183,12 @@ class Simulation:
         """Take particles (by index into ``state``) out of play; returns their ids."""
         return self._run.discharge(index, reason)
 
+    def kick(self, index: np.ndarray, dv: complex | np.ndarray) -> None:
+        """Add the velocity ``dv`` (complex, x + iy: one for all or one each) to particles
+        ``index`` (into ``state``), as a blow of air through an outlet does; the energy
+        balance counts the work."""
+        self._run.kick(index, dv)
+
     def add_wall_segments(self, tag: str, a: ArrayLike, b: ArrayLike, friction: bool) -> None:
         """Add exact line walls under ``tag`` (for example a gate across an outlet)."""
         self._run.add_wall_segments(tag, a, b, friction)

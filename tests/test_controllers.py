@@ -43,6 +43,7 @@ ACTS: dict[str, tuple[str, Callable[[granflow.Simulation], Any]]] = {
     "discharge": ("discharge particles", lambda sim: sim.discharge([0])),
     "insert": ("insert particles", lambda sim: sim.insert([0.0 + 50.0j], [1.0])),
     "walls": ("change the walls", lambda sim: sim.remove_wall_segments("gate")),
+    "kick": ("kick particles", lambda sim: sim.kick([0], 1j)),
 }
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..record.jsonable import jsonable
 from ..record.model import Frame, Record, Statistics
 from .beverloo import RHO, K, coefficient
+from .clogging import AVALANCHE, avalanche_results
 from .density import BOX, AxisColumn, WindowMean
 from .discharge import discharge_rate, flow_state
 from .spectrum import (
@@ -214,6 +215,10 @@ def analyze(record: Record) -> Analysis:
                 r["beverloo_C"] = C
                 r["beverloo_assumed"] = {"k": K, "rho_per_d0_squared": RHO}
     r["clogs"] = sum(1 for e in events if e["type"] == "clog_started")
+    if any(e["type"] == AVALANCHE for e in events):
+        scalars, arrays = avalanche_results(events, frames)
+        r.update(scalars)
+        result.arrays.update(arrays)
     r["particles_remaining"] = (
         int(stats[-1].values["particles"]) if stats else (len(frames[-1].ids) if frames else 0)
     )

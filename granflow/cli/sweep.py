@@ -1,5 +1,5 @@
 """``granflow sweep``: list the built-in studies, draw a study's plots, or run a study on
-Dask and write its tables, its Beverloo fits and its plots."""
+Dask and write its tables, its Beverloo and clogging fits and its plots."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def handle(args: argparse.Namespace) -> int:
     require("sweep", "sweep")
     from .. import study
     from ..plotting import study as plots
-    from ..study import beverloo
+    from ..study import beverloo, clogging
 
     if args.list:
         for name in study.builtin_study_names():
@@ -37,6 +37,7 @@ def handle(args: argparse.Namespace) -> int:
         return 0
     if args.plot is not None:
         beverloo.write_fits(args.plot, "--plot")
+        clogging.write_clogging(args.plot, "--plot")
         for path in plots.write_plots(args.plot):
             print(f"wrote {path}")
         return 0
@@ -66,7 +67,7 @@ def handle(args: argparse.Namespace) -> int:
     for r in failed[:5]:
         where = ", ".join(f"{c} = {r[c]}" for c in ["seed", *spec.columns])
         print(f"granflow: failed run ({where}): {r['error']}", file=sys.stderr)
-    fits = beverloo.write_fits(out)
-    for path in [*([fits] if fits else []), *plots.write_plots(out, missing_ok=True)]:
+    fits = [beverloo.write_fits(out), clogging.write_clogging(out)]
+    for path in [*(p for p in fits if p), *plots.write_plots(out, missing_ok=True)]:
         print(f"wrote {path}")
     return 0

@@ -14,6 +14,7 @@ from ..analysis.spectrum import PAPER_SLOPE
 from ..ensemble import Estimate, number, seed_list
 from ..io import write_json
 from ..record.jsonable import jsonable
+from .clogging import clogging_claims
 from .numbers import (
     AGREE_SIGMAS,
     agree,
@@ -83,6 +84,7 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             "fig1_snapshots.png",
         )
     rotation_claim(numbers, add)
+    clogging_claims(numbers, add)
     waves_claim(done, numbers, add)
     if "spectrum" in numbers:
         spectrum_claim(numbers["spectrum"], add)

@@ -233,4 +233,10 @@ def claim_numbers(done: Reproduction) -> dict[str, Any]:
         out["waves"] = waves_numbers(done.studies["waves"])
     if "beverloo" in done.studies:
         out["beverloo"] = beverloo_numbers(done.studies["beverloo"])
+    if "clogging" in done.studies:
+        from ..study.clogging import write_clogging
+        from .clogging import clogging_numbers
+
+        write_clogging(done.studies["clogging"], "clogging")
+        out["clogging"] = clogging_numbers(done.studies["clogging"], done.ensembles.get("fig3"))
     return out

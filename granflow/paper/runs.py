@@ -141,7 +141,7 @@ ENSEMBLES = [
     _dt_ensemble("fig3_dt4e-4", 4e-4),
     Ensemble("fig4", "fig4"),
 ]
-STUDIES = ("waves", "beverloo")  # built-in studies whose tables the claims read
+STUDIES = ("waves", "beverloo", "clogging")  # built-in studies whose tables the claims read
 
 
 def quick_study(spec: Spec) -> Spec:

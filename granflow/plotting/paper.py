@@ -41,6 +41,10 @@ class Reproduction(Protocol):
     def studies(self) -> Mapping[str, Path]: ...
 
 
+STUDY_FIGURES = {  # a built-in study's figures copied to the results folder
+    "beverloo": ("beverloo.png",),
+    "clogging": ("clogging_survival.png", "clogging_mean.png", "clogging_arch.png"),
+}
 COPIES = {  # run label, figure of its analysis -> name in the results folder
     ("fig1", "snapshots.png"): "fig1_snapshots.png",  # when the scene's own steps are missing
     ("fig2", "space_time_density.png"): "fig2_space_time_density.png",
@@ -189,7 +193,8 @@ def waves_figure(waves: dict[str, Any], path: Path) -> bool:
 
 def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any]) -> list[Path]:
     """Copy each ensemble's representative figures and draw the comparisons: the spectra
-    side by side, the ensemble spectrum, the waves against the angle, the Beverloo fit."""
+    side by side, the ensemble spectrum, the waves against the angle, the Beverloo fit and
+    the clogging figures."""
     runs = done.ensembles
     written = []
     for label in ("fig1", "fig4"):  # the scenes' own snapshot steps (Fig. 1: 0, 10k, 100k, 140k)
@@ -232,11 +237,13 @@ def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any
     for name, draw in figures:
         if draw(out_dir / name):
             written.append(out_dir / name)
-    if "beverloo" in done.studies:
-        from .study import write_plots
+    from .study import write_plots
 
-        for path in write_plots(done.studies["beverloo"], missing_ok=True):
-            if path.name == "beverloo.png":
+    for study, names in STUDY_FIGURES.items():
+        if study not in done.studies:
+            continue
+        for path in write_plots(done.studies[study], missing_ok=True):
+            if path.name in names:
                 shutil.copyfile(path, out_dir / path.name)
                 written.append(out_dir / path.name)
     return written

@@ -1,6 +1,7 @@
 """A study's plots: each metric against each grid key (seeds as points, means with
 standard-error bars) and, for an outlet grid, the 2D Beverloo fits of ``beverloo.json``
-(``beverloo.png``). Needs matplotlib (the ``plot`` extra)."""
+(``beverloo.png``) and the clogging figures of ``clogging.json``. Needs matplotlib (the
+``plot`` extra)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from ..errors import GranflowError, SceneError
 from ..io import atomic_write
 from ..study.beverloo import groups, ok_rows
 from .base import pyplot
+from .clogging import clogging_figures
 
 SKIP = {"seed", "steps", "simulated_time", "task_time_s"}
 
@@ -138,8 +140,9 @@ def _safe(name: str) -> str:
 
 
 def write_plots(folder: Path, missing_ok: bool = False) -> list[Path]:
-    """Draw a study folder's plots from ``results.parquet``, ``sweep.json`` and
-    ``beverloo.json``; without matplotlib, nothing when ``missing_ok``, else a SceneError."""
+    """Draw a study folder's plots from ``results.parquet``, ``sweep.json``,
+    ``beverloo.json`` and ``clogging.json``; without matplotlib, nothing when
+    ``missing_ok``, else a SceneError."""
     folder = Path(folder)
     rows, meta = ok_rows(folder, "--plot")
     try:
@@ -161,4 +164,4 @@ def write_plots(folder: Path, missing_ok: bool = False) -> list[Path]:
         written.append(
             _beverloo_figure(json.loads(fits.read_text("utf-8")), folder / "beverloo.png")
         )
-    return written
+    return written + clogging_figures(folder)

@@ -171,6 +171,7 @@ EVENT_SCHEMA: dict[str, Any] = {
                 "outlet_opened",
                 "clog_started",
                 "clog_ended",
+                "avalanche",
                 "checkpoint",
                 "run_stopped",
                 "run_ended",
