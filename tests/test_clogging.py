@@ -52,6 +52,16 @@ def test_the_arch_touches_wall_discs_where_the_walls_are_discs() -> None:
     assert find_arch(ROW, np.ones(3), HOPPER, wall_pos * 1.05, np.ones(3)) is None
 
 
+def test_an_arch_high_in_the_wedge_is_found_from_the_foot_of_the_pile() -> None:
+    """The same arch 20 outlets up (where the walls are 42 apart) in a hopper whose walls
+    run parallel: the search starts from the pile's lowest particle, not the outlet."""
+    hopper = Hopper(theta=1e-6, outlet=2.0, height=100.0)
+    row = ROW.real + 40.0j
+    pos = np.concatenate((row, row[:2] + 1.0j))
+    arch = find_arch(pos, np.array([1.0, 1.0, 1.0, 1.0, 1.0]), hopper)
+    assert arch is not None and arch.rows.tolist() == [0, 1, 2]
+
+
 def test_no_arch_where_the_chain_is_broken() -> None:
     assert find_arch(ROW[[0, 2]], np.ones(2), HOPPER) is None
     assert find_arch(ROW[:2], np.ones(2), HOPPER) is None  # nothing touches the right wall
@@ -105,7 +115,7 @@ def _run(*overrides: str) -> tuple[granflow.Simulation, MemoryRecord, dict]:
     return sim, record, sim.finish()
 
 
-RESUME_AT = 9000  # inside the clog after the first avalanche
+RESUME_AT = 6000  # inside the first clog (5,400 to 6,460)
 
 
 @pytest.fixture(scope="module")

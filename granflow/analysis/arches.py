@@ -1,6 +1,8 @@
 """The arch that blocks a hopper's outlet: the chain of fewest touching particles from one
-wall to the other just above the outlet (the lowest such chain where several tie), found as
-a shortest path through the contact graph of the particles near the outlet."""
+wall to the other at the foot of the pile (the lowest such chain where several tie), found
+as a shortest path through the contact graph of the lowest particles. In a narrow rough
+wedge the arch may stand well above the outlet, where the walls are several outlets apart:
+the search starts from the pile's lowest particle, wherever it is."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra
 from ..geometry import Hopper
 
 TOUCH = 1e-9  # relative slack in "touching": distance <= (r_i + r_j) (1 + TOUCH)
-REACH = 1.5  # the region searched: up to REACH outlet widths (plus two diameters) above it
+REACH = 1.5  # the region searched: REACH outlet widths (and two diameters) above the lowest
 LOWEST = 1e-3  # per unit of height over the outlet's width: prefers the lowest of equal chains
 
 
@@ -59,6 +61,12 @@ def wall_touches(
     return sides[0], sides[1]
 
 
+def lowest(pos: np.ndarray, diam: np.ndarray) -> float:
+    """The height of the lowest particle still in the hopper (not falling out below it)."""
+    inside = pos.imag > -diam
+    return float(pos.imag[inside].min()) if inside.any() else 0.0
+
+
 def find_arch(
     pos: np.ndarray,
     diam: np.ndarray,
@@ -71,10 +79,11 @@ def find_arch(
     there are none); None when no chain of touching particles joins the walls near it."""
     wall_pos = np.empty(0, complex) if wall_pos is None else wall_pos
     wall_diam = np.empty(0) if wall_diam is None else wall_diam
-    top = REACH * hopper.outlet + 2.0 * float(diam.max(initial=1.0))
-    near = np.flatnonzero((pos.imag > -diam) & (pos.imag < top))
-    if len(near) < 1:
+    inside = pos.imag > -diam  # not those already falling out
+    if not inside.any():
         return None
+    top = lowest(pos, diam) + REACH * hopper.outlet + 2.0 * float(diam.max())
+    near = np.flatnonzero(inside & (pos.imag < top))
     z, d = pos[near], diam[near]
     left, right = wall_touches(z, d, hopper, wall_pos, wall_diam)
     if not left.any() or not right.any():

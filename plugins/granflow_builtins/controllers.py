@@ -4,12 +4,13 @@ it; here the clogging of a hopper's outlet, and the blow that clears it."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
 
 from granflow import Controller, Event, Simulation
-from granflow.analysis.arches import Arch, find_arch
+from granflow.analysis.arches import Arch, find_arch, lowest
 from granflow.errors import SceneError
 from granflow.events import DISCHARGED
 from granflow.params import Param, declare, integer, non_negative_real, one_of, positive_real
@@ -31,9 +32,10 @@ class ClogController(Controller):
 
     - ``"remove_arch"``: the arch's particles are taken out (discharged with the reason
       ``"unclog"``, which no avalanche counts; a refill puts them back at the top). Where no
-      arch is found, the particles within one outlet width of the outlet's centre go;
+      arch is found, the lowest particles go, as many as there are diameters in the outlet;
     - ``"kick"``: a blow of air through the outlet, as in the silo experiments: every
-      particle less than ``kick_height`` outlet widths above the outlet gets a velocity of
+      particle less than ``kick_height`` outlet widths above the pile's lowest (the arch
+      may stand well above the outlet in a narrow rough wedge) gets a velocity of
       random direction and size from the scene's generator (upwards between 0.5 and 1.5
       times ``kick``, sideways up to half of it either way);
     - ``"none"``: the clog stays until the flow resumes by itself.
@@ -50,7 +52,7 @@ class ClogController(Controller):
         stop_after=Param(non_negative_real, "end the run once clogged this long (0: never)", "s"),
         unclog=Param(one_of(*UNCLOG_RULES), "how a clog is broken: none, remove_arch or kick"),
         kick=Param(positive_real, "the kick's typical upward speed (unclog = kick)", "length/s"),
-        kick_height=Param(positive_real, "kick the particles up to this many outlet widths up"),
+        kick_height=Param(positive_real, "kick the particles this many outlet widths up the pile"),
         avalanches=Param(integer(low=0), "end the run after this many avalanches (0: never)"),
     )
     def __init__(
@@ -146,12 +148,17 @@ class ClogController(Controller):
         """One attempt at breaking the clog, by the ``unclog`` rule."""
         assert self.hopper is not None  # bind refuses a rule without a hopper
         s = simulation.state
+        live, arch = found
+        foot = lowest(s.pos[live], s.diam[live])
         if self.unclog == "remove_arch":
-            live, arch = found
-            rows = live[arch.rows] if arch else live[np.abs(s.pos[live]) < self.hopper.outlet]
+            if arch is None:  # the lowest few, as many as fit across the outlet
+                k = max(1, math.ceil(self.hopper.outlet / simulation.scene.d0))
+                rows = live[np.argsort(s.pos.imag[live], kind="stable")[:k]]
+            else:
+                rows = live[arch.rows]
             simulation.discharge(rows, UNCLOGGED)
         else:
-            rows = np.flatnonzero((s.pos.imag < self.kick_height * self.hopper.outlet) & s.alive)
+            rows = live[s.pos.imag[live] < foot + self.kick_height * self.hopper.outlet]
             u = simulation.system.rng.uniform(-0.5, 0.5, (2, len(rows)))
             simulation.kick(rows, self.kick * (u[0] + 1j * (1.0 + u[1])))
         self.last_unclog = simulation.time
