@@ -36,7 +36,7 @@ def _segment_distance(z: np.ndarray, a: complex, b: complex) -> np.ndarray:
     """Distance from points ``z`` to the segment from ``a`` to ``b``."""
     ab = b - a
     t = np.clip(((z - a) * np.conj(ab)).real / abs(ab) ** 2, 0.0, 1.0)
-    return np.abs(z - (a + t * ab))
+    return np.asarray(np.abs(z - (a + t * ab)), float)
 
 
 def wall_touches(
@@ -102,7 +102,8 @@ def find_arch(
     cols = np.concatenate((j, into_left, np.full(len(from_right), n + 1)))
     weights = np.concatenate((cost[j], cost[into_left], np.full(len(from_right), 1e-12)))
     graph = coo_matrix((weights, (rows, cols)), shape=(n + 2, n + 2)).tocsr()
-    distance, before = dijkstra(graph, indices=n, return_predecessors=True)
+    distances, predecessors = dijkstra(graph, indices=[n], return_predecessors=True)
+    distance, before = distances[0], predecessors[0]
     if not np.isfinite(distance[n + 1]):
         return None
     chain: list[int] = []

@@ -145,7 +145,7 @@ def fit_power(outlets: np.ndarray, n: np.ndarray, total: np.ndarray) -> LawFit:
         if x[1] > far or x[2] > math.log(MAX_GAMMA):
             return np.full(len(D), np.nan)  # outside the searched range: refused by the loss
         gap = top + math.exp(x[1]) - D
-        return np.exp(x[0] - math.exp(x[2]) * np.log(np.maximum(gap, 1e-300)))
+        return np.asarray(np.exp(x[0] - math.exp(x[2]) * np.log(np.maximum(gap, 1e-300))))
 
     starts = [
         np.array([math.log(float(np.mean(total / n))), math.log(span * f), math.log(g)])
@@ -173,7 +173,7 @@ def fit_exponential(outlets: np.ndarray, n: np.ndarray, total: np.ndarray) -> La
     """<s> = A exp(a D^2)."""
 
     def mean_of(x: np.ndarray, D: np.ndarray) -> np.ndarray:
-        return np.exp(x[0] + x[1] * D**2)
+        return np.asarray(np.exp(x[0] + x[1] * D**2))
 
     slope = np.polyfit(outlets**2, np.log(total / n), 1) if len(outlets) > 1 else (0.0, 0.0)
     starts = [np.array([slope[1], slope[0]]), np.array([0.0, 0.1])]
