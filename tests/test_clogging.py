@@ -325,3 +325,66 @@ def test_a_study_folder_gives_its_clogging_json(tmp_path: Path) -> None:
     assert group["mean_avalanche"][0] == pytest.approx(np.concatenate(pooled[:2]).mean())
     assert group["laws"]["preferred"] in (POWER, EXPONENTIAL)
     assert set(group["at_paper_outlet"]) == {"outlet", POWER, EXPONENTIAL}
+
+
+# -- the paper's row ---------------------------------------------------------------------------
+def _entry(group: str, means: list[float], sems: list[float]) -> dict:
+    outlets = [4.0, 5.0, 6.0, 7.0]
+    sizes = _sample(np.array(means), n=60, seed=2)
+    return {
+        "group": group,
+        "outlets": outlets,
+        "mean_avalanche": means,
+        "mean_avalanche_sem": sems,
+        "avalanches": [60] * 4,
+        "points": [],
+        "laws": compare_laws(np.array(outlets), sizes),
+        "at_paper_outlet": {"outlet": 8.0, POWER: 1e4, EXPONENTIAL: 2e4},
+    }
+
+
+def test_equal_sizes_clogging_more_reproduce_the_arching_statement(tmp_path: Path) -> None:
+    """Monodisperse means below the polydisperse ones beyond two errors at every outlet,
+    reaching 100 at a larger outlet (6.5 against 5.5): the D_0 row says reproduced, and the
+    D = 8 check gives the fig3 runs' particles per jam (300 out, 2 jams: 150 +- 106)."""
+    from granflow.paper.clogging import clogging_claims, clogging_numbers
+
+    entries = [
+        _entry("sizes = polydisperse", [10.0, 50.0, 200.0, 900.0], [1.0, 5.0, 20.0, 90.0]),
+        _entry("sizes = monodisperse", [3.0, 15.0, 60.0, 250.0], [0.3, 1.5, 6.0, 25.0]),
+    ]
+    (tmp_path / "clogging.json").write_text(json.dumps(entries), "utf-8")
+    fig3 = [
+        {"particles_discharged": 100, "jammed_at_s": 20.0},
+        {"particles_discharged": 200, "jammed_at_s": 40.0},
+        {"particles_discharged": 0, "jammed_at_s": None},
+    ]
+    numbers = clogging_numbers(tmp_path, fig3)
+    assert numbers["polydisperse"]["avalanches"] == [60] * 4
+    assert numbers["monodisperse"]["d0"] == pytest.approx(
+        6.0 + math.log(100 / 60) / math.log(250 / 60)
+    )
+    assert numbers["polydisperse"]["d0"] == pytest.approx(5.0 + math.log(2) / math.log(4))
+    jams = numbers["paper_outlet_jams"]
+    assert jams["particles_per_jam"] == 150 and jams["particles_per_jam_err"] == pytest.approx(
+        150 / math.sqrt(2)
+    )
+    rows: list[tuple] = []
+    clogging_claims({"clogging": numbers}, lambda *row: rows.append(row))
+    (arching, laws) = rows
+    assert arching[0].startswith('Arching: "If it is too small the flow of sand can entirely stop')
+    assert arching[2] == "reproduced" and "at 4 of 4 outlets" in arching[1]
+    assert "2 jams in 300 particles out: 150 ± 106 a jam" in laws[1]
+
+
+def test_equal_sizes_clogging_less_do_not_reproduce_it(tmp_path: Path) -> None:
+    from granflow.paper.clogging import clogging_claims, clogging_numbers
+
+    entries = [
+        _entry("sizes = polydisperse", [3.0, 15.0, 60.0, 250.0], [0.3, 1.5, 6.0, 25.0]),
+        _entry("sizes = monodisperse", [10.0, 50.0, 200.0, 900.0], [1.0, 5.0, 20.0, 90.0]),
+    ]
+    (tmp_path / "clogging.json").write_text(json.dumps(entries), "utf-8")
+    rows: list[tuple] = []
+    clogging_claims({"clogging": clogging_numbers(tmp_path, None)}, lambda *row: rows.append(row))
+    assert rows[0][2] == "not reproduced" and "at 0 of 4 outlets" in rows[0][1]

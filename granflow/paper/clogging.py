@@ -17,7 +17,6 @@ import numpy as np
 from ..analysis.clog_laws import EXPONENTIAL, FORMS, POWER
 from ..ensemble import Estimate
 from .numbers import AGREE_SIGMAS
-from .runs import RunResult
 
 QUOTE = (
     "If it is too small the flow of sand can entirely stop due to arching. The critical "
@@ -41,14 +40,15 @@ def _outlet_at(entry: dict[str, Any], level: float) -> float | None:
     return float(x0 + (math.log(level) - y0) * (x1 - x0) / (y1 - y0))
 
 
-def jams_at_paper_outlet(fig3: RunResult) -> dict[str, Any]:
-    """The refilled D = 8 hopper's own clogging: particles out per jam over its 340 s runs
-    (a jam ends a run), with a Poisson error on the count of jams."""
-    out = sum(int(r["analysis"].get("particles_discharged") or 0) for r in fig3.ok)
-    jams = sum(1 for r in fig3.ok if r["analysis"].get("jammed_at_s") is not None)
+def jams_at_paper_outlet(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The refilled D = 8 hopper's own clogging from its runs' analyses (the ``fig3``
+    ensemble's, 340 s each): particles out per jam (a jam ends a run), with a Poisson error
+    on the count of jams."""
+    out = sum(int(r.get("particles_discharged") or 0) for r in runs)
+    jams = sum(1 for r in runs if r.get("jammed_at_s") is not None)
     per_jam = out / jams if jams else None
     return {
-        "runs": len(fig3.ok),
+        "runs": len(runs),
         "particles_out": out,
         "jams": jams,
         "particles_per_jam": per_jam,
@@ -56,10 +56,11 @@ def jams_at_paper_outlet(fig3: RunResult) -> dict[str, Any]:
     }
 
 
-def clogging_numbers(folder: Path, fig3: RunResult | None) -> dict[str, Any]:
+def clogging_numbers(folder: Path, fig3: list[dict[str, Any]] | None) -> dict[str, Any]:
     """``claims.clogging``: per size distribution the outlets, <s> with its error, the count
     of avalanches behind each mean, both laws and their comparison, D_0 (where <s> reaches
-    ``THRESHOLD``); and the D = 8 check against the fig3 jams where that ensemble ran."""
+    ``THRESHOLD``); and the D = 8 check against the jams of the fig3 runs' analyses
+    (``fig3``), where they are at hand."""
     path = Path(folder) / "clogging.json"
     if not path.is_file():
         return {}
@@ -76,7 +77,7 @@ def clogging_numbers(folder: Path, fig3: RunResult | None) -> dict[str, Any]:
             "d0": _outlet_at(entry, THRESHOLD),
             "at_paper_outlet": entry["at_paper_outlet"],
         }
-    if fig3 is not None:
+    if fig3:
         out["paper_outlet_jams"] = jams_at_paper_outlet(fig3)
     return out
 
@@ -159,8 +160,7 @@ def clogging_claims(numbers: dict[str, Any], add: Callable[..., None]) -> None:
         jams = (
             f"; at D = 8 the refilled 340 s runs gave {check['jams']} jams in "
             f"{check['particles_out']} particles out: "
-            f"{Estimate(check['particles_per_jam'], check['particles_per_jam_err'], 2).text(2)} "
-            "a jam"
+            f"{check['particles_per_jam']:,.0f} ± {check['particles_per_jam_err']:,.0f} a jam"
         )
     at8 = poly.get("at_paper_outlet") or {}
     extrapolated = (

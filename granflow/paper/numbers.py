@@ -238,5 +238,7 @@ def claim_numbers(done: Reproduction) -> dict[str, Any]:
         from .clogging import clogging_numbers
 
         write_clogging(done.studies["clogging"], "clogging")
-        out["clogging"] = clogging_numbers(done.studies["clogging"], done.ensembles.get("fig3"))
+        fig3 = done.ensembles.get("fig3")
+        analyses = [r["analysis"] for r in fig3.ok] if fig3 is not None else None
+        out["clogging"] = clogging_numbers(done.studies["clogging"], analyses)
     return out
