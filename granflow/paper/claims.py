@@ -11,6 +11,7 @@ from typing import Any
 
 from ..analysis.spectrum import PAPER_SLOPE
 from ..ensemble import Estimate, seed_list
+from .clogging import clogging_claims
 from .numbers import jammed, seconds, seeds_text
 from .rotation import rotation_claim
 from .runs import JAM_AFTER, Reproduction
@@ -70,6 +71,7 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
             "fig1_snapshots.png",
         )
     rotation_claim(numbers, add)
+    clogging_claims(numbers, add)
     waves_claim(numbers, add)
     if "spectrum" in numbers:
         spectrum_claim(numbers["spectrum"], add)

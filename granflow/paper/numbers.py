@@ -218,4 +218,12 @@ def claim_numbers(done: Reproduction) -> dict[str, Any]:
         out["waves"] = waves
     if "beverloo" in done.studies:
         out["beverloo"] = beverloo_numbers(done.studies["beverloo"])
+    if "clogging" in done.studies:
+        from ..study.clogging import write_clogging
+        from .clogging import clogging_numbers
+
+        write_clogging(done.studies["clogging"], "clogging")
+        fig3 = done.ensembles.get("fig3")
+        analyses = [r["analysis"] for r in fig3.ok] if fig3 is not None else None
+        out["clogging"] = clogging_numbers(done.studies["clogging"], analyses)
     return out
