@@ -43,6 +43,7 @@ def _measures(analyses: list[dict[str, Any]]) -> dict[str, Any]:
         est = Estimate.of([a.get(key) for a in analyses])
         out[name], out[f"{name}_sem"] = est.mean, est.sem
     out["holes_total"] = sum(int(a.get("holes_count") or 0) for a in analyses)
+    out["measured"] = any("holes_count" in a for a in analyses)  # older analyses have none
     return out
 
 
@@ -94,6 +95,12 @@ def _pm(n: dict[str, Any], name: str, digits: int = 2) -> str:
 
 
 def _measured(n: dict[str, Any], label: str) -> str:
+    if not n.get("measured", True):
+        return (
+            f"{label} ({len(n['seeds'])} seeds, {n['duration_s']:.0f} s): not measured, the "
+            f"runs' analyses predate the hole detector (`granflow reproduce --only {label}` "
+            "measures them)"
+        )
     return (
         f"{label} ({len(n['seeds'])} seeds, {n['duration_s']:.0f} s, {_pm(n, 'steady_s')} s "
         f"steady each): {n['holes_total']} holes; median speed {_pm(n, 'lab_speed')} d0/s "
@@ -124,7 +131,8 @@ def _theta(waves: dict[str, Any]) -> str:
 def _part(n: dict[str, Any], name: str, what: str, expected: Expected) -> Part:
     """One measure of a figure's holes against zero, by the table's rule."""
     measured = Estimate(n.get(name), n.get(f"{name}_sem"), len(n.get("seeds", [])))
-    return judge(what, measured, (0.0, 0.0), expected, missing="one seed: no error")
+    missing = "one seed: no error" if n.get("measured", True) else "not measured"
+    return judge(what, measured, (0.0, 0.0), expected, missing=missing)
 
 
 def fig1_verdict(n: dict[str, Any]) -> str:
