@@ -82,15 +82,12 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
         stagnant = Estimate.of(r.values("analysis", "stagnant_particles"))
         add(
             f"Fig. 4: θ = 150°, stagnant zones; {PAPER_FIG4_REMAINING} particles remain",
-            f"{seeds_text(r)}, {seconds(r):.0f} s: {left.text()} of the 400 poured remain "
-            f"(the paper gives no fill; the scene's is chosen), {stagnant.text()} of them "
-            "stagnant over the last 2 s",
-            verdict(
-                [
-                    judge("particles left", left, (PAPER_FIG4_REMAINING, 0.0)),
-                    judge("stagnant", stagnant, (0.0, 0.0), "higher"),
-                ]
-            ),
+            f"{seeds_text(r)}, {seconds(r):.0f} s: {left.text()} of the 400 poured remain, "
+            f"{stagnant.text()} of them stagnant over the last 2 s. The count is calibrated, "
+            "not reproduced: the paper gives no fill, and the scene's 400 was chosen from the "
+            "`unknowns` sweep so that about 310 remain, so matching "
+            f"{PAPER_FIG4_REMAINING} only confirms that choice",
+            verdict([judge("stagnant particles", stagnant, (0.0, 0.0), "higher")]),
             ["fig4"],
             "fig4_stagnant.png",
         )

@@ -108,12 +108,20 @@ def _laws_text(name: str, n: dict[str, Any]) -> str:
     fits = n["fits"]
     if "error" in fits:
         return f"{name}: no fit ({fits['error']})"
-    p = fits[POWER]["params"]
-    a = fits[EXPONENTIAL]["params"]["a"]
+    p, e = fits[POWER]["params"], fits[POWER]["errors"]
+    a, a_err = fits[EXPONENTIAL]["params"]["a"], fits[EXPONENTIAL]["errors"]["a"]
     bound = " (at its search bound)" if fits[POWER].get("at_bound") else ""
+    top, span = max(n["outlets"]), max(n["outlets"]) - min(n["outlets"])
+    far = (
+        f": D_c lies {p['D_c'] - top:.0f} d0 past the largest outlet, where the power law "
+        "grows as exp(gamma D / D_c), an exponential in D: no divergence in reach"
+        if p["D_c"] - top > 2 * span
+        else ""
+    )
     return (
-        f"{name}: {fits['verdict']}; D_c = {p['D_c']:.2f}, gamma = {p['gamma']:.2f}{bound}, "
-        f"a = {a:.3f}"
+        f"{name}: {fits['verdict']}; D_c = {Estimate(p['D_c'], e['D_c'], 2).text(3)}, gamma = "
+        f"{Estimate(p['gamma'], e['gamma'], 2).text(3)}{bound}{far}; a = "
+        f"{Estimate(a, a_err, 2).text(3)}"
     )
 
 

@@ -1,6 +1,7 @@
 """A clogging study's figures from ``clogging.json`` and its runs: the avalanche sizes'
-survival functions in semi-log, the mean avalanche against the outlet with both laws, and an
-arch that held a clog. Needs matplotlib (the ``plot`` extra)."""
+survival functions in semi-log, scaled by their means, the mean avalanche against the
+outlet with both laws, and an arch that held a clog. Needs matplotlib (the ``plot``
+extra)."""
 
 from __future__ import annotations
 
@@ -36,7 +37,9 @@ def _law_curve(law: dict[str, Any], name: str, D: np.ndarray) -> np.ndarray:
 
 
 def survival_figure(folder: Path, entries: list[dict[str, Any]], path: Path) -> Path:
-    """Share of avalanches of size >= s against s, one panel per size distribution."""
+    """Share of avalanches of size >= s against s / <s>, one panel per size distribution,
+    with the exponential every outlet would follow if each passing particle clogged it
+    with the same probability."""
     plt = pyplot()
     rows, meta = ok_rows(folder)
     others = [c for c in meta["columns"] if c != OUTLET]
@@ -46,10 +49,11 @@ def survival_figure(folder: Path, entries: list[dict[str, Any]], path: Path) -> 
         for k, D in enumerate(entry["outlets"]):
             sizes = pooled(folder, members[entry["group"]], D)["avalanche_size"]
             s, share = survival(sizes)
-            ax.semilogy(
-                s, share, "o-", ms=3, color=f"C{k % 10}", label=f"D = {D:g} (n = {len(sizes)})"
-            )
-        ax.set_xlabel("avalanche size s (particles)")
+            label = f"D = {D:g}: <s> = {sizes.mean():.3g} (n = {len(sizes)})"
+            ax.semilogy(s / sizes.mean(), share, "o-", ms=3, color=f"C{k % 10}", label=label)
+        x = np.linspace(0.0, 4.0, 50)
+        ax.semilogy(x, np.exp(-x), "k--", lw=1, label="exponential: exp(-s/<s>)")
+        ax.set_xlabel("avalanche size over the mean, s / <s>")
         ax.set_ylabel("share of avalanches of size ≥ s")
         ax.set_title(entry["group"] or "all runs", fontsize=9)
         ax.legend(fontsize=7)
