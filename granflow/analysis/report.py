@@ -257,7 +257,8 @@ def analyze(record: Record) -> Analysis:
         r["density_probe_var"] = float(np.var(probe[steady]))
     axis = density_arrays.get("density_axis", np.empty((0, 0)))
     steady_frames = [f for f in frames if steady_window_s[0] <= f.t <= steady_window_s[1]]
-    r["axis_flow_speed"] = _axis_flow(frames, steady_window_s)  # < 0: down
+    axis_flow = _axis_flow(frames, steady_window_s)  # < 0: down; NaN without steady frames
+    r["axis_flow_speed"] = axis_flow if math.isfinite(axis_flow) else None
     if steady.sum() > 64 and axis.shape[1] >= 9:
         wave_info, wave_arrays = axis_waves(t_density[steady], axis[steady], steady_frames, column)
         r.update(wave_info)
