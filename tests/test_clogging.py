@@ -69,7 +69,7 @@ def test_no_arch_where_the_chain_is_broken() -> None:
 
 def test_of_two_chains_the_one_of_fewer_discs_is_the_arch() -> None:
     big = np.array([-0.9 + 0.9j, 0.9 + 0.9j])  # two discs of 1.8 spanning the outlet at 0.9
-    pos = np.concatenate((ROW + 3.0j * 0, big + 0.2j))
+    pos = np.concatenate((ROW, big + 0.2j))
     diam = np.array([1.0, 1.0, 1.0, 1.8, 1.8])
     arch = find_arch(pos, diam, HOPPER)
     assert arch is not None and arch.rows.tolist() == [3, 4]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -50,7 +50,6 @@ class LawFit:
     deviance: float
     dof: int
     p_value: float | None
-    mean_at: Callable[[np.ndarray], np.ndarray] = field(repr=False, compare=False)
     at_bound: bool = False  # the best fit lies on the edge of the searched range
 
     @property
@@ -164,7 +163,6 @@ def fit_power(outlets: np.ndarray, n: np.ndarray, total: np.ndarray) -> LawFit:
         deviance,
         dof,
         p,
-        lambda D: mean_of(x, np.asarray(D, float)),
         at_bound=bool(x[1] > far - 1e-3 or x[2] > math.log(MAX_GAMMA) - 1e-3),
     )
 
@@ -188,8 +186,18 @@ def fit_exponential(outlets: np.ndarray, n: np.ndarray, total: np.ndarray) -> La
         deviance,
         dof,
         p,
-        lambda D: mean_of(x, np.asarray(D, float)),
     )
+
+
+def mean_size(form: str, params: dict[str, float], D: np.ndarray | float) -> np.ndarray:
+    """A fitted law's mean avalanche at outlets ``D`` (``params`` as ``LawFit.params``);
+    the power law is infinite at and past its D_c."""
+    D = np.asarray(D, float)
+    with np.errstate(divide="ignore"):
+        if form == POWER:
+            gap = params["D_c"] - D
+            return np.where(gap > 0, params["A"] * np.abs(gap) ** -params["gamma"], np.inf)
+        return np.asarray(params["A"] * np.exp(params["a"] * D**2))
 
 
 def compare_laws(outlets: np.ndarray, sizes: list[np.ndarray]) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.clog_laws import EXPONENTIAL, FORMS, POWER
+from ..analysis.clog_laws import EXPONENTIAL, FORMS, POWER, mean_size
 from ..analysis.clogging import survival
 from ..inputs import read_npz
 from ..io import atomic_write
@@ -26,14 +26,6 @@ def _save(fig: Any, path: Path) -> Path:
     atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=110))
     pyplot().close(fig)
     return path
-
-
-def _law_curve(law: dict[str, Any], name: str, D: np.ndarray) -> np.ndarray:
-    p = law["params"]
-    if name == POWER:
-        gap = np.maximum(p["D_c"] - D, 1e-12)
-        return np.asarray(p["A"] * gap ** -p["gamma"])
-    return np.asarray(p["A"] * np.exp(p["a"] * D**2))
 
 
 def survival_figure(folder: Path, entries: list[dict[str, Any]], path: Path) -> Path:
@@ -85,7 +77,9 @@ def mean_figure(entries: list[dict[str, Any]], path: Path) -> Path:
         for name, style in ((POWER, "-"), (EXPONENTIAL, "--")):
             law = laws[name]
             label = f"{FORMS[name]}: AIC {law['aic']:.1f}"
-            ax.plot(grid, _law_curve(law, name, grid), style, color=colour, lw=1, label=label)
+            ax.plot(
+                grid, mean_size(name, law["params"], grid), style, color=colour, lw=1, label=label
+            )
     ax.set_yscale("log")
     ax.set_xlabel("outlet D (d0)")
     ax.set_ylabel("mean avalanche <s> (particles)")

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.clog_laws import EXPONENTIAL, POWER, compare_laws
+from ..analysis.clog_laws import EXPONENTIAL, POWER, compare_laws, mean_size
 from ..analysis.clogging import outlet_clogging
 from ..inputs import read_npz
 from ..io import write_json
@@ -74,12 +74,9 @@ def extrapolated(laws: dict[str, Any]) -> dict[str, Any]:
     """Each law's mean avalanche at the paper's D = 8 (infinite past a critical outlet)."""
     if "error" in laws:
         return {}
-    power, exp = laws[POWER]["params"], laws[EXPONENTIAL]["params"]
-    gap = power["D_c"] - PAPER_OUTLET
-    return {
-        "outlet": PAPER_OUTLET,
-        POWER: power["A"] * gap ** -power["gamma"] if gap > 0 else float("inf"),
-        EXPONENTIAL: exp["A"] * float(np.exp(exp["a"] * PAPER_OUTLET**2)),
+    return {"outlet": PAPER_OUTLET} | {
+        form: float(mean_size(form, laws[form]["params"], PAPER_OUTLET))
+        for form in (POWER, EXPONENTIAL)
     }
 
 

@@ -149,7 +149,6 @@ class ClogController(Controller):
         assert self.hopper is not None  # bind refuses a rule without a hopper
         s = simulation.state
         live, arch = found
-        foot = lowest(s.pos[live], s.diam[live])
         if self.unclog == "remove_arch":
             if arch is None:  # the lowest few, as many as fit across the outlet
                 k = max(1, math.ceil(self.hopper.outlet / simulation.scene.d0))
@@ -158,6 +157,7 @@ class ClogController(Controller):
                 rows = live[arch.rows]
             simulation.discharge(rows, UNCLOGGED)
         else:
+            foot = lowest(s.pos[live], s.diam[live])
             rows = live[s.pos.imag[live] < foot + self.kick_height * self.hopper.outlet]
             u = simulation.system.rng.uniform(-0.5, 0.5, (2, len(rows)))
             simulation.kick(rows, self.kick * (u[0] + 1j * (1.0 + u[1])))
