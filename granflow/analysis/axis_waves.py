@@ -15,7 +15,7 @@ import numpy as np
 
 from ..record.model import Frame
 from .density import AxisColumn
-from .holes import detect_holes, summarise
+from .holes import detect_holes, pattern_contrast, summarise
 from .kinematic import axis_flow
 from .waves import wave_speed
 
@@ -67,6 +67,7 @@ def axis_waves(
         "kinematic_speed": flow.kinematic,
         "kinematic_speed_sem": flow.kinematic_sem,
     }
+    out["pattern_contrast"] = pattern_contrast(t, axis[:, :bulk])
     holes = detect_holes(t, heights[:bulk], axis[:, :bulk], flow.speed[:bulk])
     summary = asdict(summarise(holes))
     units = {"lifetime_median": "lifetime_median_s", "attenuation_median": "attenuation_per_d0"}

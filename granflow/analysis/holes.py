@@ -48,20 +48,39 @@ class Holes:
         return len(self.lab_speed)
 
 
-def deficit(
+def relative_dip(
     t: np.ndarray, axis: np.ndarray, baseline_s: float, smooth_s: float, sparse: float
-) -> np.ndarray:
-    """The relative dip 1 - rho / baseline of ``axis`` (windows, heights) smoothed in time
-    by a Gaussian of ``smooth_s``, against each row's moving median over ``baseline_s`` (a
-    median follows a step, such as the end of the initial fall, where a mean would make a
-    dip of it); 0 where the baseline is below ``sparse`` of the row's median density (no
-    bulk there yet, or no longer: the initial fall, the fill's surface)."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """(dip, bulk): the relative dip 1 - rho / baseline of ``axis`` (windows, heights)
+    smoothed in time by a Gaussian of ``smooth_s``, against each row's moving median over
+    ``baseline_s`` (a median follows a step, such as the end of the initial fall, where a
+    mean would make a dip of it); ``bulk`` is False, and the dip 0, where the baseline is
+    below ``sparse`` of the row's median density (no bulk there yet, or no longer: the
+    initial fall, the fill's surface)."""
     step = float(np.median(np.diff(t)))
     x = ndimage.gaussian_filter1d(np.asarray(axis, float), smooth_s / step, axis=0, mode="nearest")
     size = max(1, int(round(baseline_s / step)))
     base = ndimage.median_filter(x, size=(size, 1), mode="nearest")
     bulk = base > sparse * np.median(x, axis=0)
-    return np.where(bulk, 1.0 - x / np.where(bulk, base, 1.0), 0.0)
+    return np.where(bulk, 1.0 - x / np.where(bulk, base, 1.0), 0.0), bulk
+
+
+def pattern_contrast(
+    t: np.ndarray,
+    axis: np.ndarray,
+    *,
+    baseline_s: float = 2.0,
+    smooth_s: float = 0.1,
+    sparse: float = 0.5,
+) -> float | None:
+    """The contrast of the density patterns: the root mean square of the relative dip (the
+    same field the holes are found in, dense and dilute windows alike) over the windows and
+    heights of ``axis`` that hold bulk; None where none does. A flow of uniform density
+    gives the particle-scale noise alone that survives the ``smooth_s`` smoothing."""
+    if len(t) < 2:
+        return None
+    dip, bulk = relative_dip(t, axis, baseline_s, smooth_s, sparse)
+    return float(np.sqrt(np.mean(dip[bulk] ** 2))) if bulk.any() else None
 
 
 def detect_holes(
@@ -82,7 +101,7 @@ def detect_holes(
     down; NaN where unknown: a hole's relative speed averages the known ones)."""
     t = np.asarray(t, float)
     h = np.asarray(heights, float)
-    dip = deficit(t, axis, baseline_s, smooth_s, sparse)
+    dip = relative_dip(t, axis, baseline_s, smooth_s, sparse)[0]
     labels, n = ndimage.label(dip >= edge, structure=np.ones((3, 3), int))
     n_rows = len(h)
     rows = np.broadcast_to(np.arange(n_rows), labels.shape)

@@ -30,6 +30,7 @@ from .spectrum import (
     cutoffs,
     fit_slope,
     high_band,
+    loglog_curvature,
     measurable,
     power_spectrum,
     propose_band,
@@ -171,6 +172,13 @@ def _spectrum(
     # the paper's way, for comparison: one line over the whole spectrum
     whole = fit_slope(spec, spec.freq[0], spec.freq[-1])
     out["spectrum_slope_all_bins"] = whole.slope
+    curved = loglog_curvature(spec)  # smooth walls' "upwards curved slope"
+    if curved is not None:
+        out.update(
+            spectrum_curvature=curved.c,
+            spectrum_curvature_err=curved.stderr,
+            spectrum_curvature_band_hz=[curved.f_lo, curved.f_hi],
+        )
     return out, arrays
 
 

@@ -180,6 +180,50 @@ def fit_slope(spectrum: Spectrum, f_lo: float, f_hi: float) -> SlopeFit:
     return loglog_fit(spectrum.freq, spectrum.power, f_lo, f_hi, spectrum.bin_correlation, sigma)
 
 
+CURVATURE_BAND = (0.2, 12.5)  # Hz: in every variant's spectrum, 60 s and 340 s alike
+CURVATURE_PER_DECADE = 10
+
+
+@dataclass(frozen=True)
+class Curvature:
+    """The quadratic term ``c`` of log10 P = a + b x + c x^2, x = log10 f, on [f_lo, f_hi]:
+    c > 0 where the log-log spectrum curves upwards with frequency, 0 on a straight line."""
+
+    c: float
+    stderr: float
+    f_lo: float
+    f_hi: float
+    n_points: int
+
+
+def loglog_curvature(
+    spectrum: Spectrum,
+    f_lo: float = CURVATURE_BAND[0],
+    f_hi: float = CURVATURE_BAND[1],
+    per_decade: int = CURVATURE_PER_DECADE,
+) -> Curvature | None:
+    """The curvature of the log-log spectrum on [f_lo, f_hi]: a parabola through the mean
+    log10 power in ``per_decade`` equal bands a decade (so that each decade weighs the same,
+    not the many high bins), its error from the residuals; None where the spectrum does not
+    cover the band or fewer than 5 bands hold bins."""
+    f, p = spectrum.freq, spectrum.power
+    if f[0] > f_lo or f[-1] < f_hi:
+        return None
+    edges = np.logspace(
+        np.log10(f_lo), np.log10(f_hi), round(per_decade * np.log10(f_hi / f_lo)) + 1
+    )
+    which = np.digitize(f, edges) - 1
+    inside = (which >= 0) & (which < len(edges) - 1) & (p > 0)
+    counts = np.bincount(which[inside], minlength=len(edges) - 1)
+    held = counts > 0
+    if held.sum() < 5:
+        return None
+    x = np.bincount(which[inside], np.log10(f[inside]), len(counts))[held] / counts[held]
+    y = np.bincount(which[inside], np.log10(p[inside]), len(counts))[held] / counts[held]
+    coef, cov = np.polyfit(x, y, 2, cov=True)
+    return Curvature(float(coef[0]), float(np.sqrt(cov[0, 0])), f_lo, f_hi, int(held.sum()))
+
+
 MIN_DECADES = 1.0  # a slope is a slope only over a decade of frequency or more
 MIN_BINS = 20  # ... and through 20 bins or more
 
