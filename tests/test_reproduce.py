@@ -273,7 +273,7 @@ def test_reproduce_only_updates_its_parts_and_keeps_the_other_finished_rows(
     assert results["claims"]["fig1"]["discharge_rate"] == pytest.approx(49.0)  # recomputed
     claims = [r["claim"] for r in results["table"]]
     assert any(c.startswith("Fig. 1:") for c in claims)
-    assert any(c.startswith("Fig. 4:") for c in claims)
+    assert any(c.startswith("Fig. 4 (θ = 150°)") for c in claims)
     assert any(c.startswith("Fig. 1 (θ = 30°)") for c in claims)
     again = json.loads((out / "results.json").read_text())
     assert main([*args, "--only", "fig4"]) == 0  # again: the same file

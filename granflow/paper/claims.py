@@ -12,7 +12,9 @@ from typing import Any
 from ..analysis.spectrum import PAPER_SLOPE
 from ..ensemble import Estimate, seed_list
 from .clogging import clogging_claims
-from .numbers import jammed, seconds, seeds_text
+from .fig4 import fig4_claim
+from .numbers import jammed, seconds
+from .patterns import pattern_claims
 from .rotation import rotation_claim
 from .runs import JAM_AFTER, Reproduction
 from .variants import dt_claim, friction_claims
@@ -20,8 +22,6 @@ from .verdict import Part, judge, verdict
 from .verdict import fmt as _fmt
 from .verdict import pm as _pm
 from .waves import waves_claim
-
-PAPER_FIG4_REMAINING = 314  # Fig. 4: particles left at theta = 150 degrees
 
 
 def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
@@ -76,21 +76,8 @@ def claims(done: Reproduction, numbers: dict[str, Any]) -> list[dict[str, str]]:
     if "spectrum" in numbers:
         spectrum_claim(numbers["spectrum"], add)
     friction_claims(done, add)
-    if "fig4" in runs:
-        r = runs["fig4"]
-        left = Estimate.of(r.values("summary", "particles_remaining"))
-        stagnant = Estimate.of(r.values("analysis", "stagnant_particles"))
-        add(
-            f"Fig. 4: θ = 150°, stagnant zones; {PAPER_FIG4_REMAINING} particles remain",
-            f"{seeds_text(r)}, {seconds(r):.0f} s: {left.text()} of the 400 poured remain, "
-            f"{stagnant.text()} of them stagnant over the last 2 s. The count is calibrated, "
-            "not reproduced: the paper gives no fill, and the scene's 400 was chosen from the "
-            "`unknowns` sweep so that about 310 remain, so matching "
-            f"{PAPER_FIG4_REMAINING} only confirms that choice",
-            verdict([judge("stagnant particles", stagnant, (0.0, 0.0), "higher")]),
-            ["fig4"],
-            "fig4_stagnant.png",
-        )
+    pattern_claims(done, numbers, add)
+    fig4_claim(done, numbers, add)
     dt_claim(done, add)
     if numbers.get("beverloo", {}).get("C") is not None:
         b = numbers["beverloo"]

@@ -68,6 +68,13 @@ def flowing(result: RunResult) -> list[dict[str, Any]]:
     return [r for r in result.ok if r["key"] not in stuck]
 
 
+def reference(ensembles: dict[str, RunResult]) -> RunResult | None:
+    """What fig3's variants are held against: fig3 run for their 60 s (``fig3_60s``) where
+    it ran, else fig3's 340 s runs; None without either. At equal durations a difference is
+    the variant's, not the run length's."""
+    return ensembles.get("fig3_60s") or ensembles.get("fig3")
+
+
 def fig1_numbers(result: RunResult) -> dict[str, Any]:
     """Fig. 1: the discharge rate and the particles left over the ensemble."""
     rate = Estimate.of(result.values("analysis", "discharge_rate"))
@@ -90,23 +97,6 @@ def fig1_numbers(result: RunResult) -> dict[str, Any]:
         "flowing_share": flowing_share.mean,
         "flowing_share_sem": flowing_share.sem,
         "runs": len(result.ok),
-    }
-
-
-def rotation_numbers(off: RunResult, on: RunResult) -> dict[str, Any]:
-    """fig1 without rotation and with it: each one's ``fig1_numbers``, and the discharge
-    rate with rotation less the rate without, paired over the seeds both measured."""
-    rates = [
-        {r["seed"]: r["analysis"].get("discharge_rate") for r in result.ok} for result in (off, on)
-    ]
-    seeds = sorted(s for s in rates[0].keys() & rates[1].keys() if all(number(x[s]) for x in rates))
-    paired = Estimate.of([rates[1][s] - rates[0][s] for s in seeds])
-    return {
-        "off": fig1_numbers(off),
-        "on": fig1_numbers(on),
-        "paired_seeds": seeds,
-        "rate_difference": paired.mean,
-        "rate_difference_sem": paired.sem,
     }
 
 
@@ -208,14 +198,22 @@ def claim_numbers(done: Reproduction) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if "fig1" in done.ensembles:
         out["fig1"] = fig1_numbers(done.ensembles["fig1"])
-    if "fig1" in done.ensembles and "fig1_rotation" in done.ensembles:
-        out["rotation"] = rotation_numbers(done.ensembles["fig1"], done.ensembles["fig1_rotation"])
+    from .fig4 import fill_numbers
+    from .patterns import pattern_numbers
+    from .rotation import rotation_numbers  # they read this module's rules
+
+    if (rotation := rotation_numbers(done)) is not None:
+        out["rotation"] = rotation
     if "fig3" in done.ensembles:
         out["spectrum"] = spectrum_numbers(done.ensembles["fig3"])
-    from .waves import waves_numbers  # it reads this module's rule and durations
+    from .waves import waves_numbers
 
     if waves := waves_numbers(done):
         out["waves"] = waves
+    if patterns := pattern_numbers(done):
+        out["patterns"] = patterns
+    if "unknowns" in done.studies:
+        out["fig4"] = {"fill": fill_numbers(done.studies["unknowns"])}
     if "beverloo" in done.studies:
         out["beverloo"] = beverloo_numbers(done.studies["beverloo"])
     if "clogging" in done.studies:

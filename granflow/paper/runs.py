@@ -139,9 +139,49 @@ ENSEMBLES = [
     ),
     _dt_ensemble("fig3_dt1e-4", 1e-4),
     _dt_ensemble("fig3_dt4e-4", 4e-4),
+    Ensemble(
+        "fig3_60s",
+        "fig3",
+        seconds=VARIANT_SECONDS,
+        notes="fig3 itself for the variants' 60 s: their reference at an equal duration",
+    ),
+    Ensemble(
+        "fig3_equal_sizes",
+        "fig3",
+        set={"particles.width": 0.0},
+        seconds=VARIANT_SECONDS,
+        notes="particles of equal size (w = 0)",
+    ),
+    Ensemble(
+        "fig3_large_outlet",
+        "fig3",
+        set={"hopper.outlet": 12.0},
+        seconds=VARIANT_SECONDS,
+        notes="D = 12 d0, the largest outlet whose rate the refill does not cap",
+    ),
+    Ensemble(
+        "fig3_rotation",
+        "fig3",
+        set={"rotation.inertia": "sphere"},
+        seconds=VARIANT_SECONDS,
+        notes="fig3 with rotation (spheres' inertia)",
+    ),
     Ensemble("fig4", "fig4"),
+    Ensemble(
+        "fig4_no_friction",
+        "fig4",
+        set={"forces.cundall.mu": 0.0},
+        notes="fig4 without static friction (mu = 0), at the same fill",
+    ),
+    Ensemble(
+        "fig4_rotation",
+        "fig4",
+        set={"rotation.inertia": "sphere"},
+        notes="fig4 with rotation (spheres' inertia)",
+    ),
 ]
-STUDIES = ("waves", "beverloo", "clogging")  # built-in studies whose tables the claims read
+# built-in studies whose tables the claims read
+STUDIES = ("waves", "beverloo", "clogging", "unknowns")
 
 
 def quick_study(spec: Spec) -> Spec:

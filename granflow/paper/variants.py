@@ -1,12 +1,13 @@
-"""The claims on fig3's variants, each against fig3 itself by the one rule (``verdict``):
-without static friction or with smooth or frictionless walls (the probe's variance/mean
-lower, the walls' spectrum different), and at other time steps (the same)."""
+"""The claims on fig3's variants, each against fig3 itself run for as long
+(``numbers.reference``) by the one rule (``verdict``): without static friction or with smooth
+or frictionless walls (the probe's variance/mean lower, the walls' spectrum different), and
+at other time steps (the same)."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from .numbers import flowing, high_band, relative_variance, seconds, seeds_text
+from .numbers import flowing, high_band, reference, relative_variance, seconds, seeds_text
 from .runs import Reproduction
 from .verdict import Part, judge, verdict
 from .verdict import fmt as _fmt
@@ -17,9 +18,9 @@ def friction_claims(done: Reproduction, add: Any) -> None:
     density is more homogeneous (a lower probe variance/mean than fig3's) and, for the walls,
     the spectrum differs (its high-band slope from fig3's)."""
     runs = done.ensembles
-    if "fig3" not in runs:
+    base = reference(runs)
+    if base is None:
         return
-    base = runs["fig3"]
     base_var = relative_variance(base, flowing(base))
     base_high = high_band(base, "high_band_slope", flowing(base))
     for labels, claim, spectrum in (
@@ -51,21 +52,29 @@ def friction_claims(done: Reproduction, add: Any) -> None:
             if spectrum:
                 parts.append(judge(f"{label} high-band slope", high, base_high, "different"))
         texts.append(
-            f"with friction (fig3, {seeds_text(base, flowing(base))}): {base_var.text()}, "
-            f"high-band slope {base_high.text()}"
+            f"with friction ({base.ensemble.label}, {seeds_text(base, flowing(base))}, "
+            f"{seconds(base):.0f} s): {base_var.text()}, high-band slope {base_high.text()}"
         )
-        add(claim, "; ".join(texts), verdict(parts), present + ["fig3"], "spectra_compare.png")
+        add(
+            claim,
+            "; ".join(texts),
+            verdict(parts),
+            [*present, base.ensemble.label],
+            "spectra_compare.png",
+        )
 
 
 def dt_claim(done: Reproduction, add: Any) -> None:
     """Claim 6: the spectrum does not change with dt below 5e-4 s: at each other dt the
-    high-band slope and the probe's variance/mean are the same as at fig3's 2e-4 s."""
+    high-band slope and the probe's variance/mean are the same as at 2e-4 s over as long a
+    run (``numbers.reference``)."""
     runs = done.ensembles
-    present = [x for x in ("fig3_dt1e-4", "fig3", "fig3_dt4e-4") if x in runs]
-    if len(present) < 2 or "fig3" not in present:
+    base = reference(runs)
+    present: list[str] = [x for x in ("fig3_dt1e-4", "fig3_dt4e-4") if x in runs]
+    if base is None or not present:
         return
+    present.insert(1 if "fig3_dt1e-4" in present else 0, base.ensemble.label)
     texts, parts = [], []
-    base = runs["fig3"]
     base_high = high_band(base, "high_band_slope", flowing(base))
     base_var = relative_variance(base, flowing(base))
     for label in present:
@@ -77,7 +86,7 @@ def dt_claim(done: Reproduction, add: Any) -> None:
             f"dt = {_fmt(dt)} ({seeds_text(r, flowing(r))}, {seconds(r):.0f} s): high-band slope "
             f"{high.text()}, variance/mean {var.text()}"
         )
-        if label != "fig3":
+        if r is not base:
             parts.append(judge(f"dt = {_fmt(dt)} high-band slope", high, base_high))
             parts.append(judge(f"dt = {_fmt(dt)} variance/mean", var, base_var))
     add(

@@ -32,6 +32,7 @@ MEASURES = {  # name in the claims -> key of granflow analyze, one number per ru
     "material_speed": "material_speed_median",
     "kinematic_speed": "kinematic_speed_median",
     "kinematic_relative": "kinematic_relative_median",
+    "contrast": "pattern_contrast",
 }
 
 
@@ -42,9 +43,17 @@ def _measures(analyses: list[dict[str, Any]]) -> dict[str, Any]:
     for name, key in MEASURES.items():
         est = Estimate.of([a.get(key) for a in analyses])
         out[name], out[f"{name}_sem"] = est.mean, est.sem
+    ratio = Estimate.of(
+        [_ratio(a.get("density_probe_var"), a.get("density_probe_mean")) for a in analyses]
+    )
+    out["variance_mean"], out["variance_mean_sem"] = ratio.mean, ratio.sem
     out["holes_total"] = sum(int(a.get("holes_count") or 0) for a in analyses)
     out["measured"] = any("holes_count" in a for a in analyses)  # older analyses have none
     return out
+
+
+def _ratio(variance: Any, mean: Any) -> float | None:
+    return variance / mean if number(variance) and number(mean) and mean > 0 else None
 
 
 def figure_numbers(result: Any) -> dict[str, Any]:

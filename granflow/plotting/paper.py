@@ -11,6 +11,7 @@ import numpy as np
 
 from ..analysis.spectrum import PAPER_SLOPE
 from .base import pyplot
+from .patterns import contrast_figure, fill_figure
 from .snapshots import snapshot_figure
 
 plt = pyplot()
@@ -221,15 +222,27 @@ def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any
             "spectra_compare.png",
             lambda p: _spectra(
                 runs,
-                ["fig3", "fig3_no_friction", "fig3_smooth_walls", "fig3_frictionless_walls"],
+                ["fig3_60s", "fig3_no_friction", "fig3_smooth_walls", "fig3_frictionless_walls"],
                 "rough frictional walls against the variants (first seed of each)",
+                p,
+            ),
+        ),
+        (
+            "patterns_spectra.png",
+            lambda p: _spectra(
+                runs,
+                ["fig3_60s", "fig3_equal_sizes", "fig3_large_outlet", "fig3_rotation"],
+                "fig3 against equal sizes, D = 12 and rotation (first seed of each, 60 s)",
                 p,
             ),
         ),
         (
             "dt_spectra.png",
             lambda p: _spectra(
-                runs, ["fig3_dt1e-4", "fig3", "fig3_dt4e-4"], "time step (first seed of each)", p
+                runs,
+                ["fig3_dt1e-4", "fig3_60s", "fig3_dt4e-4"],
+                "time step (first seed of each, 60 s)",
+                p,
             ),
         ),
         (
@@ -239,6 +252,14 @@ def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any
             ),
         ),
         ("waves_theta.png", lambda p: waves_figure(numbers.get("waves", {}).get("theta", {}), p)),
+        (
+            "contrast_theta.png",
+            lambda p: contrast_figure(numbers.get("waves", {}).get("theta", {}), p),
+        ),
+        (
+            "fig4_fill.png",
+            lambda p: fill_figure(numbers.get("fig4", {}).get("fill", {}), p),
+        ),
     ]
     for name, draw in figures:
         if draw(out_dir / name):
