@@ -1,16 +1,16 @@
 """What rotation costs a step: fig1 (1,500 particles) and fig1_10k (10,000) without and with
 ``[rotation]`` (spheres' inertia), the engine alone (no observers).
 
-    pytest benchmarks/test_rotation_speed.py --benchmark-only      # ~5 min
+    pytest benchmarks/test_rotation_speed.py --benchmark-only      # ~1.5 min
     pytest benchmarks/test_rotation_speed.py --bench-size tiny     # smoke run, a few s
 
 Both variants of a scene are first advanced to the same step (the hopper packed and
 draining: 20,000 steps for fig1, 30,000 for fig1_10k), then take turns at a chunk of steps
 each, so that a machine shared with other work slows them alike; the best turn of each is its
 speed in particle-steps per second (the variants drain apart, so steps per second would
-compare different counts). ``extra_info`` holds both speeds, the particles left in each and
-``cost_ratio``, the time of a particle-step with rotation over one without. What they found
-is in docs/performance.md.
+compare different counts). ``extra_info`` holds both speeds, the particles and contacts left
+in each and ``cost_ratio``, the time of a particle-step with rotation over one without. What
+they found is in docs/performance.md.
 """
 
 from __future__ import annotations
@@ -63,6 +63,7 @@ def test_rotation_cost(
         steps_per_turn=chunk,
         turns=turns,
         particles={v: sim.state.n_alive for v, sim in sims.items()},
+        contacts={v: int(sim.engine.pairs.size) for v, sim in sims.items()},
         particle_steps_per_s=rates,
         cost_ratio=rates["off"] / rates["rotation"],
     )
