@@ -445,3 +445,16 @@ def test_the_null_model_with_a_spread_of_speeds_has_no_notches() -> None:
     assert dip_spread > 5 * dip_single
     series = shot_noise_density(rate, speeds, n, dt, n_avg=100, stride=100, seed=5).probe()
     assert series.mean() == pytest.approx(1.5, rel=0.05)
+
+
+def test_a_probe_that_stays_empty_gives_no_spectrum_and_says_why() -> None:
+    """A wide flat hopper (fig4 without static friction) drains below the probe box, 6 d0 up:
+    over the steady window the probe holds nothing, every bin of its spectrum is 0, and the
+    analysis says so instead of failing the run."""
+    from granflow.analysis.report import _spectrum
+
+    t = np.arange(0.0, 8.0, 0.02)
+    out, arrays = _spectrum(t, np.zeros_like(t), np.empty(0), 100, 2e-4, 1)
+    assert out["spectrum_slope"] is None
+    assert "never varies" in out["spectrum_note"]
+    assert "spectrum_slope_all_bins" not in out and "spectrum_f" in arrays
