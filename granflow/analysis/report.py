@@ -113,6 +113,9 @@ def _spectrum(
     arrays = {"spectrum_f": spec.freq, "spectrum_p": spec.power}
     out["spectrum_segments"] = 4
     out["spectrum_duration_s"] = float(len(probe) * step)
+    if not np.any(spec.power > 0):  # a wide flat hopper can drain below the probe's box
+        out["spectrum_note"] = f"the probe's density never varies over the window ({probe[0]:g})"
+        return out, arrays
     mean = float(np.mean(probe))
     speed = float(speeds.mean()) if speeds.size else float("nan")
     null = None
