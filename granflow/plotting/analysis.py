@@ -131,7 +131,7 @@ def analysis_figures(analysis: AnalysisLike, out_dir: Path) -> list[Path]:
         ax.set_title("density 6 d0 above the outlet (100-step means)")
         save(fig, "probe_density.png")
 
-    if "spectrum_f" in a:
+    if "spectrum_f" in a and np.any(a["spectrum_p"] > 0):  # none of a probe that never varies
         fig, ax = plt.subplots(figsize=(6.4, 4.6))
         f_data, p_data = a["spectrum_f"], a["spectrum_p"]
         ax.loglog(f_data, p_data, lw=0.8, label="measured")
