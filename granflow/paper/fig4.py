@@ -63,7 +63,7 @@ def fig4_claim(done: Reproduction, numbers: dict[str, Any], add: Callable[..., N
     fill = numbers.get("fig4", {}).get("fill")
     if fill:
         curve = ", ".join(
-            f"{n}: {_pm(m, e)}"
+            f"{n}: {_pm(m, e, 4)}"
             for n, m, e in zip(fill["fill"], fill["remaining"], fill["remaining_sem"], strict=True)
         )
         texts.append(f"left against the fill ({len(fill['seeds'])} seeds each): {curve}")
