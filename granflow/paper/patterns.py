@@ -38,6 +38,7 @@ MEASURES = {  # name in the claims -> (what the table calls it, key of granflow 
     "all_bins_slope": ("slope through every bin", "spectrum_slope_all_bins"),
     "curvature": ("log-log curvature", "spectrum_curvature"),
 }
+WORDS = {"variance_mean": "variance/mean"} | {name: words for name, (words, _) in MEASURES.items()}
 
 
 def measure(result: RunResult, name: str, runs: list[dict[str, Any]]) -> Estimate:
@@ -81,8 +82,7 @@ def _estimate(n: dict[str, Any], name: str) -> Estimate:
 
 
 def _text(label: str, n: dict[str, Any], names: tuple[str, ...]) -> str:
-    what = {"variance_mean": "variance/mean"} | {k: v[0] for k, v in MEASURES.items()}
-    values = ", ".join(f"{what[name]} {_estimate(n, name).text()}" for name in names)
+    values = ", ".join(f"{WORDS[name]} {_estimate(n, name).text()}" for name in names)
     return f"{label} ({len(n['seeds'])} seeds, {n['duration_s']:.0f} s): {values}"
 
 
@@ -101,12 +101,7 @@ def _compare(
     n, b = numbers[label], numbers[base]
     names = tuple(expected)
     parts = [
-        judge(
-            f"{label} {MEASURES.get(name, ('variance/mean',))[0]}",
-            _estimate(n, name),
-            _estimate(b, name),
-            how,
-        )
+        judge(f"{label} {WORDS[name]}", _estimate(n, name), _estimate(b, name), how)
         for name, how in expected.items()
     ]
     measured = f"{_text(label, n, names)}; {_text(base, b, names)}"
