@@ -45,6 +45,10 @@ def _fig3(
             "density_probe_var": variance + d,
             "high_band_hz": [3.6, 12.5],
             "high_band_slope": slope + d,
+            "spectrum_slope": -0.05 + d,
+            "spectrum_band_hz": [0.036, 0.455],
+            "spectrum_band_bins": 35,
+            "spectrum_band_decades": 1.1,
             "spectrum_slope_all_bins": -1.4 + d,
             "spectrum_curvature": curve + d,
         }
@@ -160,15 +164,15 @@ def test_rotation_beyond_fig1() -> None:
     ensembles = {
         "fig1": _ensemble("fig1", fig1(48.0), 28.0),
         "fig1_rotation": _ensemble("fig1_rotation", fig1(48.5), 28.0),
-        "fig3_60s": _ensemble("fig3_60s", _fig3(0.2)),
-        "fig3_rotation": _ensemble("fig3_rotation", _fig3(0.26)),
+        "fig3": _ensemble("fig3", _fig3(0.2), 340.0),
+        "fig3_rotation": _ensemble("fig3_rotation", _fig3(0.26), 340.0),
         "fig4": _fig4("fig4", [310, 305, 315]),
         "fig4_rotation": _fig4("fig4_rotation", [309, 306, 314]),
     }
     done = Reproduction(ensembles, {})
     numbers = claim_numbers(done)
     n = numbers["rotation"]
-    assert n["fig3"]["labels"] == ["fig3_60s", "fig3_rotation"]
+    assert n["fig3"]["labels"] == ["fig3", "fig3_rotation"]
     assert n["fig3"]["on"]["contrast"] == pytest.approx(0.26)
     assert n["fig3"]["off"]["jammed"] == 0.0 and n["fig4"]["on"]["stagnant"] == pytest.approx(
         309.67, abs=0.01
@@ -179,6 +183,10 @@ def test_rotation_beyond_fig1() -> None:
     )
     assert (
         "fig3 contrast with rotation: 0.26 ± 0.0058 against 0.2 ± 0.0058: differs (7.3 σ)"
+        in verdict
+    )
+    assert (
+        "fig3 low-band slope with rotation: -0.05 ± 0.0058 against -0.05 ± 0.0058: agrees"
         in verdict
     )
     assert "fig4 stagnant particles with rotation: 310 ± 2.3 against 310 ± 2.9: agrees" in verdict

@@ -1,8 +1,8 @@
 """The paper's statement on rotation as a claim row: each measure of the paper's scenes
 without rotation (the paper's model) against the same seeds with it, by the table's one rule
 (``verdict``): fig1's discharge rate, the particles it leaves and its holes; fig3's probe
-variance/mean, contrast, high-band slope and jams over 60 s each (``fig3_60s`` against
-``fig3_rotation``); fig4's stagnant particles."""
+variance/mean, contrast, the spectrum's slopes below and above the transit frequency and its
+jams over 340 s each (``fig3`` against ``fig3_rotation``); fig4's stagnant particles."""
 
 from __future__ import annotations
 
@@ -22,21 +22,27 @@ QUOTE = (
 )
 PAIRS = {  # a part of the row -> (the ensemble without rotation, the one with it)
     "fig1": ("fig1", "fig1_rotation"),
-    "fig3": ("fig3_60s", "fig3_rotation"),
+    "fig3": ("fig3", "fig3_rotation"),
     "fig4": ("fig4", "fig4_rotation"),
 }
 FIG3_PARTS = {
     "variance_mean": "fig3 probe variance/mean",
     "contrast": "fig3 contrast",
+    "low_band_slope": "fig3 low-band slope",
     "high_band_slope": "fig3 high-band slope",
     "jammed": "fig3 share of runs jammed",
 }
 
 
 def _fig3_numbers(result: RunResult) -> dict[str, Any]:
-    """fig3's measures over its flowing runs, and the share of its runs that jammed."""
+    """fig3's measures over its flowing runs, the spectrum's low-band slope (where its band
+    was wide enough) and the share of its runs that jammed."""
+    runs = flowing(result)
     share = Estimate.of([r in jammed(result) for r in result.ok])
-    return ensemble_numbers(result, flowing(result)) | {
+    low = Estimate.of(result.values("analysis", "spectrum_slope", runs))
+    return ensemble_numbers(result, runs) | {
+        "low_band_slope": low.mean,
+        "low_band_slope_sem": low.sem,
         "jammed": share.mean,
         "jammed_sem": share.sem,
         "runs": len(result.ok),

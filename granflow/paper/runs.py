@@ -163,8 +163,10 @@ ENSEMBLES = [
         "fig3_rotation",
         "fig3",
         set={"rotation.inertia": "sphere"},
-        seconds=VARIANT_SECONDS,
-        notes="fig3 with rotation (spheres' inertia)",
+        seconds=SPECTRUM_SECONDS,
+        frames_every=5000,
+        notes="fig3 with rotation (spheres' inertia), as long as fig3 for the spectrum's low "
+        "band and the jams",
     ),
     Ensemble("fig4", "fig4"),
     Ensemble(
