@@ -32,13 +32,18 @@ def seconds(result: RunResult) -> float:
     return float(max((t for t in times if number(t)), default=0.0))
 
 
+def variance_over_mean(analysis: dict[str, Any]) -> float | None:
+    """One run's probe variance/mean (None without both, or with an empty probe)."""
+    v: Any = analysis.get("density_probe_var")
+    m: Any = analysis.get("density_probe_mean")
+    return float(v / m) if number(v) and number(m) and m > 0 else None
+
+
 def relative_variance(result: RunResult, runs: list[dict[str, Any]] | None = None) -> Estimate:
-    pairs = zip(
-        result.values("analysis", "density_probe_var", runs),
-        result.values("analysis", "density_probe_mean", runs),
-        strict=True,
+    """The probe's variance/mean over an ensemble's finished runs (or ``runs``)."""
+    return Estimate.of(
+        [variance_over_mean(r["analysis"]) for r in (result.ok if runs is None else runs)]
     )
-    return Estimate.of([v / m for v, m in pairs if number(v) and number(m) and m > 0])
 
 
 def high_band(result: RunResult, key: str, runs: list[dict[str, Any]]) -> Estimate:

@@ -37,8 +37,8 @@ FIG3_PARTS = {
 def _fig3_numbers(result: RunResult) -> dict[str, Any]:
     """fig3's measures over its flowing runs, the spectrum's low-band slope (where its band
     was wide enough) and the share of its runs that jammed."""
-    runs = flowing(result)
-    share = Estimate.of([r in jammed(result) for r in result.ok])
+    runs, stuck = flowing(result), jammed(result)
+    share = Estimate.of([r in stuck for r in result.ok])
     low = Estimate.of(result.values("analysis", "spectrum_slope", runs))
     return ensemble_numbers(result, runs) | {
         "low_band_slope": low.mean,

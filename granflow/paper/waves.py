@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ..ensemble import Estimate, number
-from .numbers import seconds
+from .numbers import seconds, variance_over_mean
 from .runs import Reproduction
 from .verdict import Expected, Part, judge, verdict
 
@@ -43,17 +43,11 @@ def _measures(analyses: list[dict[str, Any]]) -> dict[str, Any]:
     for name, key in MEASURES.items():
         est = Estimate.of([a.get(key) for a in analyses])
         out[name], out[f"{name}_sem"] = est.mean, est.sem
-    ratio = Estimate.of(
-        [_ratio(a.get("density_probe_var"), a.get("density_probe_mean")) for a in analyses]
-    )
+    ratio = Estimate.of([variance_over_mean(a) for a in analyses])
     out["variance_mean"], out["variance_mean_sem"] = ratio.mean, ratio.sem
     out["holes_total"] = sum(int(a.get("holes_count") or 0) for a in analyses)
     out["measured"] = any("holes_count" in a for a in analyses)  # older analyses have none
     return out
-
-
-def _ratio(variance: Any, mean: Any) -> float | None:
-    return variance / mean if number(variance) and number(mean) and mean > 0 else None
 
 
 def figure_numbers(result: Any) -> dict[str, Any]:

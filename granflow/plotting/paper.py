@@ -232,7 +232,7 @@ def comparison_figures(done: Reproduction, out_dir: Path, numbers: dict[str, Any
             lambda p: _spectra(
                 runs,
                 ["fig3_60s", "fig3_equal_sizes", "fig3_large_outlet", "fig3_rotation"],
-                "fig3 against equal sizes, D = 12 and rotation (first seed of each, 60 s)",
+                "fig3 against equal sizes, D = 12 (60 s) and rotation (340 s), first seed of each",
                 p,
             ),
         ),
